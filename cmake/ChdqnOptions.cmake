@@ -1,0 +1,9 @@
+# chdqn_options: the compile settings every chdqn target shares (linked PRIVATE-ly).
+add_library(chdqn_options INTERFACE)
+target_compile_features(chdqn_options INTERFACE cxx_std_20)
+target_compile_options(chdqn_options INTERFACE
+  -Wall -Wextra -Wpedantic -Wno-unused-parameter
+  -Wno-missing-field-initializers  # designated initialisers leave the rest at their defaults
+  # Bit-exactness with Gymnasium (tests/data/gymnasium/README.md): no fused multiply-adds the
+  # source does not ask for, and never -ffast-math.
+  -ffp-contract=off -fno-fast-math)

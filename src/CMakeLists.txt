@@ -1,0 +1,28 @@
+# Libraries, lowest first; dependencies point one way (docs/architecture.md):
+#   chdqn_envs (plain C++) <- chdqn_core (LibTorch: networks, trainer) <- chdqn_config (YAML)
+#   <- the `chdqn` command line.
+
+# --- build info (git commit) ---------------------------------------------------------------
+set_source_files_properties(${CHDQN_VERSION_FILE} PROPERTIES GENERATED TRUE)
+add_library(chdqn_version STATIC ${CHDQN_VERSION_FILE})
+add_dependencies(chdqn_version chdqn_version_file)
+target_include_directories(chdqn_version PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(chdqn_version PRIVATE chdqn_options)
+
+# --- environments: no LibTorch, fast to build and test --------------------------------------
+add_library(chdqn_envs STATIC
+  envs/env.cpp
+  envs/cartpole.cpp
+  envs/mountain_car.cpp
+  envs/acrobot.cpp
+  envs/registry.cpp
+  envs/trajectory.cpp)
+target_include_directories(chdqn_envs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(chdqn_envs PUBLIC fmt::fmt PRIVATE nlohmann_json::nlohmann_json chdqn_options)
+
+# --- command line ----------------------------------------------------------------------------
+add_executable(chdqn
+  cli/main.cpp
+  cli/cmd_replay.cpp)
+target_link_libraries(chdqn PRIVATE chdqn_envs chdqn_version CLI11::CLI11 chdqn_options)
+set_target_properties(chdqn PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

@@ -1,0 +1,39 @@
+// chdqn: the command line. `chdqn --help` lists the subcommands; each lives in cmd_<name>.cpp.
+#include <cstdio>
+#include <exception>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "cli/commands.h"
+#include "core/version.h"
+
+int main(int argc, char** argv) {
+  using namespace chdqn::cli;
+  CLI::App app{"chdqn: Chebyshev-DQN (Yazdannik et al.) and its baselines, in C++/LibTorch"};
+  app.set_version_flag("--version", std::string(chdqn::build_info().version) + " (" +
+                                        chdqn::build_info().git_commit + ")");
+  app.require_subcommand(1);
+
+  const std::vector<Command> commands = {
+      add_replay_command(app),
+  };
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? kExitOk : kExitBadInput;
+  }
+  for (const Command& c : commands) {
+    if (!c.app->parsed()) continue;
+    try {
+      return c.run();
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "chdqn %s: error: %s\n", c.app->get_name().c_str(), e.what());
+      return kExitProblem;
+    }
+  }
+  return kExitBadInput;
+}

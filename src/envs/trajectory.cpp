@@ -1,0 +1,245 @@
+#include "envs/trajectory.h"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "envs/registry.h"
+
+namespace chdqn {
+namespace {
+
+using nlohmann::json;
+
+[[noreturn]] void fail(const std::string& path, const std::string& what) {
+  throw TrajectoryError(fmt::format("{}: {}", path, what));
+}
+
+const json& member(const std::string& path, const json& obj, const char* key,
+                   const std::string& where) {
+  if (!obj.is_object()) fail(path, fmt::format("{} is not an object", where));
+  const auto it = obj.find(key);
+  if (it == obj.end()) fail(path, fmt::format("{}: missing key '{}'", where, key));
+  return *it;
+}
+
+template <class T>
+T get(const std::string& path, const json& obj, const char* key, const std::string& where) {
+  const json& v = member(path, obj, key, where);
+  try {
+    return v.get<T>();
+  } catch (const json::exception& e) {
+    fail(path, fmt::format("{}.{}: {}", where, key, e.what()));
+  }
+}
+
+double number(const std::string& path, const json& v, const std::string& where) {
+  if (v.is_number()) return v.get<double>();
+  if (v.is_string()) {  // the schema writes infinities as strings
+    const auto s = v.get<std::string>();
+    if (s == "inf") return std::numeric_limits<double>::infinity();
+    if (s == "-inf") return -std::numeric_limits<double>::infinity();
+  }
+  fail(path, fmt::format("{}: expected a number, got {}", where, v.dump()));
+}
+
+std::vector<double> numbers(const std::string& path, const json& obj, const char* key,
+                            const std::string& where) {
+  const json& v = member(path, obj, key, where);
+  if (!v.is_array()) fail(path, fmt::format("{}.{}: expected an array", where, key));
+  std::vector<double> out;
+  out.reserve(v.size());
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    out.push_back(number(path, v[i], fmt::format("{}.{}[{}]", where, key, i)));
+  }
+  return out;
+}
+
+std::string show(double v) { return fmt::format("{:.17g}", v); }
+std::string show(bool v) { return v ? "true" : "false"; }
+std::string show(const std::string& v) { return v; }
+
+// Collects mismatches of one (mode, episode, step) and folds them into the report.
+class StepChecker {
+ public:
+  StepChecker(ReplayReport& report, ReplayMode mode, int episode, int step)
+      : report_(report), mode_(mode), episode_(episode), step_(step) {}
+  ~StepChecker() {
+    if (bad_) ++report_.mismatches;
+  }
+  StepChecker(const StepChecker&) = delete;
+  StepChecker& operator=(const StepChecker&) = delete;
+
+  template <class T>
+  void eq(const std::string& field, T expected, T got) {
+    // Exact comparison, by design: the recorded floats are exact doubles.
+    if (expected == got) return;  // NOLINT(clang-diagnostic-float-equal)
+    bad_ = true;
+    if (!report_.first) {
+      report_.first = Mismatch{mode_, episode_, step_, field, show(expected), show(got)};
+    }
+  }
+  template <class A, class B>
+  void vec(const std::string& name, const A& expected, const B& got) {
+    if (expected.size() != got.size()) {
+      eq(name + ".size", static_cast<double>(expected.size()), static_cast<double>(got.size()));
+      return;
+    }
+    for (std::size_t i = 0; i < expected.size(); ++i) {
+      eq(fmt::format("{}[{}]", name, i), static_cast<double>(expected[i]),
+         static_cast<double>(got[i]));
+    }
+  }
+
+ private:
+  ReplayReport& report_;
+  ReplayMode mode_;
+  int episode_;
+  int step_;
+  bool bad_ = false;
+};
+
+template <Environment E>
+typename E::State to_state(const TrajectoryFile& file, const std::vector<double>& v,
+                           const std::string& where) {
+  typename E::State s{};
+  if (v.size() != s.size()) {
+    fail(file.path, fmt::format("{}: state has {} values, {} expects {}", where, v.size(),
+                                E::kSpec.id, s.size()));
+  }
+  std::copy(v.begin(), v.end(), s.begin());
+  return s;
+}
+
+template <Environment E>
+void check_step(StepChecker& c, const RecordedStep& rec, const StepOf<E>& got,
+                const typename E::State& expected_next, const E& env) {
+  c.vec("obs", rec.obs, got.obs);
+  c.eq("reward", rec.r, got.reward);
+  c.eq("terminated", rec.term, got.terminated);
+  c.eq("truncated", rec.trunc, got.truncated);
+  c.vec("state", expected_next, env.state());
+}
+
+template <Environment E>
+ReplayReport replay(const TrajectoryFile& file) {
+  ReplayReport report{.env_id = file.env_id};
+  report.episodes = static_cast<int>(file.episodes.size());
+  for (const RecordedEpisode& ep : file.episodes) {
+    const std::string where = fmt::format("episode {}", ep.id);
+    report.steps += static_cast<int>(ep.steps.size());
+    const auto next_state = [&](std::size_t i) {
+      return to_state<E>(file, i + 1 < ep.steps.size() ? ep.steps[i + 1].s : ep.final_state, where);
+    };
+    const auto step_env = [&](E& env, int action, StepChecker& c) {
+      try {
+        return env.step(action);
+      } catch (const std::exception& e) {
+        c.eq<std::string>("exception", "none", e.what());
+        return StepOf<E>{};
+      }
+    };
+
+    // One step from every recorded state.
+    for (std::size_t i = 0; i < ep.steps.size(); ++i) {
+      const RecordedStep& rec = ep.steps[i];
+      StepChecker c(report, ReplayMode::kOneStep, ep.id, rec.t);
+      E env;
+      env.set_state(to_state<E>(file, rec.s, where), rec.t - 1);
+      const auto got = step_env(env, rec.a, c);
+      check_step<E>(c, rec, got, next_state(i), env);
+    }
+
+    // The whole episode open-loop from its start state.
+    E env;
+    env.set_state(to_state<E>(file, ep.start_state, where), 0);
+    {
+      StepChecker c(report, ReplayMode::kOpenLoop, ep.id, 0);
+      c.vec("start_obs", ep.start_obs, env.observation());
+    }
+    for (std::size_t i = 0; i < ep.steps.size(); ++i) {
+      const RecordedStep& rec = ep.steps[i];
+      StepChecker c(report, ReplayMode::kOpenLoop, ep.id, rec.t);
+      const auto got = step_env(env, rec.a, c);
+      check_step<E>(c, rec, got, next_state(i), env);
+      if (env.episode_over() && i + 1 < ep.steps.size()) {
+        c.eq<std::string>("episode_over", "false", "true");
+        break;
+      }
+    }
+  }
+  return report;
+}
+
+}  // namespace
+
+TrajectoryFile load_trajectory_file(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) fail(path, "cannot open file");
+  json root;
+  try {
+    root = json::parse(in);
+  } catch (const json::parse_error& e) {
+    fail(path, fmt::format("not valid JSON: {}", e.what()));
+  }
+  TrajectoryFile file{.path = path};
+  const int schema = get<int>(path, root, "schema_version", "top level");
+  if (schema != 1)
+    fail(path, fmt::format("schema_version {} is not supported (expected 1)", schema));
+  file.env_id = get<std::string>(path, root, "env_id", "top level");
+  file.max_episode_steps = get<int>(path, root, "max_episode_steps", "top level");
+  const json& episodes = member(path, root, "episodes", "top level");
+  if (!episodes.is_array()) fail(path, "episodes: expected an array");
+  for (std::size_t e = 0; e < episodes.size(); ++e) {
+    const json& je = episodes[e];
+    const std::string where = fmt::format("episodes[{}]", e);
+    RecordedEpisode ep;
+    ep.id = get<int>(path, je, "id", where);
+    ep.kind = get<std::string>(path, je, "kind", where);
+    ep.tags = get<std::vector<std::string>>(path, je, "tags", where);
+    ep.start_state = numbers(path, je, "start_state", where);
+    ep.start_obs = numbers(path, je, "start_obs", where);
+    ep.final_state = numbers(path, je, "final_state", where);
+    const json& steps = member(path, je, "steps", where);
+    if (!steps.is_array()) fail(path, where + ".steps: expected an array");
+    for (std::size_t i = 0; i < steps.size(); ++i) {
+      const json& js = steps[i];
+      const std::string sw = fmt::format("{}.steps[{}]", where, i);
+      ep.steps.push_back(RecordedStep{.t = get<int>(path, js, "t", sw),
+                                      .s = numbers(path, js, "s", sw),
+                                      .a = get<int>(path, js, "a", sw),
+                                      .obs = numbers(path, js, "obs", sw),
+                                      .r = get<double>(path, js, "r", sw),
+                                      .term = get<bool>(path, js, "term", sw),
+                                      .trunc = get<bool>(path, js, "trunc", sw)});
+    }
+    const int length = get<int>(path, je, "length", where);
+    if (length != static_cast<int>(ep.steps.size())) {
+      fail(path, fmt::format("{}: length {} but {} steps", where, length, ep.steps.size()));
+    }
+    file.episodes.push_back(std::move(ep));
+  }
+  return file;
+}
+
+ReplayReport replay_trajectories(const TrajectoryFile& file) {
+  if (std::find(kEnvIds.begin(), kEnvIds.end(), file.env_id) == kEnvIds.end()) {
+    try {
+      throw_unknown_env(file.env_id);
+    } catch (const std::invalid_argument& e) {
+      fail(file.path, e.what());
+    }
+  }
+  return visit_env(file.env_id, [&]<Environment E>() { return replay<E>(file); });
+}
+
+std::string to_string(ReplayMode mode) {
+  return mode == ReplayMode::kOneStep ? "one-step" : "open-loop";
+}
+
+}  // namespace chdqn

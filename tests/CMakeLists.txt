@@ -1,0 +1,20 @@
+# Catch2 test binaries and their registration with ctest: one ctest entry per tag group, run
+# with `--warn NoTests` so a group that matches nothing fails instead of passing silently.
+function(chdqn_test_group target name tags)
+  add_test(NAME ${name} COMMAND ${target} "${tags}" --warn NoTests --order lex)
+endfunction()
+
+add_executable(chdqn_env_tests
+  main.cpp
+  test_envs.cpp
+  test_gymnasium.cpp)
+target_link_libraries(chdqn_env_tests PRIVATE chdqn_envs Catch2::Catch2 chdqn_options)
+target_compile_definitions(chdqn_env_tests PRIVATE
+  CHDQN_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
+  CHDQN_BINARY="$<TARGET_FILE:chdqn>")
+add_dependencies(chdqn_env_tests chdqn)
+
+chdqn_test_group(chdqn_env_tests env.conformance "[conformance]")
+chdqn_test_group(chdqn_env_tests env.reset "[reset],[time_limit],[rng]")
+chdqn_test_group(chdqn_env_tests env.gymnasium "[gymnasium]~[cli]")
+chdqn_test_group(chdqn_env_tests env.replay_cli "[gymnasium][cli]")
