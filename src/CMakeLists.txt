@@ -20,9 +20,22 @@ add_library(chdqn_envs STATIC
 target_include_directories(chdqn_envs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(chdqn_envs PUBLIC fmt::fmt PRIVATE nlohmann_json::nlohmann_json chdqn_options)
 
+# --- networks and trainer: LibTorch ---------------------------------------------------------
+# A precompiled <torch/torch.h> (about 25 s per translation unit otherwise); test binaries
+# reuse it with REUSE_FROM.
+add_library(chdqn_core STATIC
+  nets/features.cpp
+  nets/batched_linear.cpp
+  nets/q_network.cpp
+  nets/param_table.cpp)
+target_include_directories(chdqn_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(chdqn_core PUBLIC chdqn_envs torch fmt::fmt PRIVATE chdqn_options)
+target_precompile_headers(chdqn_core PRIVATE <torch/torch.h>)
+
 # --- command line ----------------------------------------------------------------------------
 add_executable(chdqn
   cli/main.cpp
-  cli/cmd_replay.cpp)
-target_link_libraries(chdqn PRIVATE chdqn_envs chdqn_version CLI11::CLI11 chdqn_options)
+  cli/cmd_replay.cpp
+  cli/cmd_params.cpp)
+target_link_libraries(chdqn PRIVATE chdqn_core chdqn_envs chdqn_version CLI11::CLI11 chdqn_options)
 set_target_properties(chdqn PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

@@ -18,3 +18,15 @@ chdqn_test_group(chdqn_env_tests env.conformance "[conformance]")
 chdqn_test_group(chdqn_env_tests env.reset "[reset],[time_limit],[rng]")
 chdqn_test_group(chdqn_env_tests env.gymnasium "[gymnasium]~[cli]")
 chdqn_test_group(chdqn_env_tests env.replay_cli "[gymnasium][cli]")
+
+add_executable(chdqn_core_tests
+  main.cpp
+  test_nets.cpp)
+target_link_libraries(chdqn_core_tests PRIVATE chdqn_core Catch2::Catch2 chdqn_options)
+target_precompile_headers(chdqn_core_tests REUSE_FROM chdqn_core)
+target_compile_definitions(chdqn_core_tests PRIVATE
+  CHDQN_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
+  CHDQN_BINARY="$<TARGET_FILE:chdqn>")
+add_dependencies(chdqn_core_tests chdqn)
+
+chdqn_test_group(chdqn_core_tests nets "[nets]")

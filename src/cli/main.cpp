@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
 
   const std::vector<Command> commands = {
       add_replay_command(app),
+      add_params_command(app),
   };
 
   try {

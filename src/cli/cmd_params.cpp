@@ -1,0 +1,41 @@
+// chdqn params [--format md|csv]: the paper's Table 2 beside the parameter counts of the
+// networks built here with the paper's stated architecture (docs/networks.md explains the
+// MountainCar and Acrobot differences).
+#include <fmt/format.h>
+
+#include "cli/commands.h"
+#include "nets/param_table.h"
+
+namespace chdqn::cli {
+
+Command add_params_command(CLI::App& app) {
+  auto* cmd =
+      app.add_subcommand("params", "Parameter counts per env and model vs the paper's Table 2");
+  auto format = std::make_shared<std::string>("md");
+  cmd->add_option("--format", *format, "md (Markdown table) or csv")
+      ->check(CLI::IsMember({"md", "csv"}));
+  return {cmd, [format]() {
+            const auto rows = paper_parameter_table();
+            if (*format == "csv") {
+              fmt::print("env,model,architecture,ours,paper,differs\n");
+              for (const auto& r : rows) {
+                fmt::print("{},{},{},{},{},{}\n", r.env_id, r.model, r.architecture, r.ours,
+                           r.paper ? fmt::format("{}", *r.paper) : "", r.differs() ? 1 : 0);
+              }
+              return kExitOk;
+            }
+            fmt::print("| env | model | architecture | ours | paper (Table 2) | check |\n");
+            fmt::print("|---|---|---|---:|---:|---|\n");
+            for (const auto& r : rows) {
+              const std::string check = !r.paper ? ""
+                                        : r.differs()
+                                            ? fmt::format("differs by {:+}", r.ours - *r.paper)
+                                            : "matches";
+              fmt::print("| {} | {} | {} | {} | {} | {} |\n", r.env_id, r.model, r.architecture,
+                         r.ours, r.paper ? fmt::format("{}", *r.paper) : "-", check);
+            }
+            return kExitOk;
+          }};
+}
+
+}  // namespace chdqn::cli

@@ -1,0 +1,95 @@
+#include "nets/features.h"
+
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+
+#include <fmt/format.h>
+#include <torch/torch.h>
+
+namespace chdqn {
+
+ChebyshevLayerImpl::ChebyshevLayerImpl(ChebyshevLayerOptions options_)
+    : options(std::move(options_)) {
+  reset();
+}
+
+void ChebyshevLayerImpl::reset() {
+  if (options.degree() < 0) {
+    throw std::invalid_argument(fmt::format("ChebyshevLayer: degree {} < 0", options.degree()));
+  }
+}
+
+torch::Tensor ChebyshevLayerImpl::forward(const torch::Tensor& x) {
+  const int64_t n = options.degree();
+  std::vector<torch::Tensor> t;
+  t.reserve(n + 1);
+  t.push_back(torch::ones_like(x));
+  if (n >= 1) t.push_back(x);
+  for (int64_t k = 2; k <= n; ++k) t.push_back(2 * x * t[k - 1] - t[k - 2]);
+  // stack -> [..., D, N + 1]; flatten -> [..., D * (N + 1)] ordered T0(x1)..TN(x1), T0(x2)...
+  return torch::stack(t, -1).flatten(-2);
+}
+
+FourierLayerImpl::FourierLayerImpl(FourierLayerOptions options_) : options(std::move(options_)) {
+  reset();
+}
+
+void FourierLayerImpl::reset() {
+  if (options.degree() < 0) {
+    throw std::invalid_argument(fmt::format("FourierLayer: degree {} < 0", options.degree()));
+  }
+  frequencies =
+      register_buffer("frequencies", torch::arange(options.degree() + 1, torch::kFloat32) *
+                                         (std::numbers::pi / 2.0));
+}
+
+torch::Tensor FourierLayerImpl::forward(const torch::Tensor& x) {
+  // cos(n pi (x + 1) / 2) = cos(n (pi / 2) (x + 1)): [..., D, 1] * [N + 1] -> [..., D, N + 1].
+  return torch::cos((x + 1).unsqueeze(-1) * frequencies).flatten(-2);
+}
+
+InputNormalizerImpl::InputNormalizerImpl(InputNormalizerOptions options_)
+    : options(std::move(options_)) {
+  reset();
+}
+
+void InputNormalizerImpl::reset() {
+  const auto& lo = options.low();
+  const auto& hi = options.high();
+  if (lo.size() != hi.size() || lo.empty()) {
+    throw std::invalid_argument(
+        fmt::format("InputNormalizer: low has {} values and high {}; both need one per dimension",
+                    lo.size(), hi.size()));
+  }
+  std::vector<float> s(lo.size());
+  std::vector<float> o(lo.size());
+  for (std::size_t i = 0; i < lo.size(); ++i) {
+    if (!(std::isfinite(lo[i]) && std::isfinite(hi[i]) && lo[i] < hi[i])) {
+      throw std::invalid_argument(fmt::format(
+          "InputNormalizer: dimension {} needs finite low < high, got [{}, {}]", i, lo[i], hi[i]));
+    }
+    const double scale_d = 2.0 / (hi[i] - lo[i]);
+    s[i] = static_cast<float>(scale_d);
+    o[i] = static_cast<float>(-1.0 - lo[i] * scale_d);
+  }
+  const auto n = static_cast<int64_t>(lo.size());
+  scale = register_buffer("scale", torch::tensor(s).reshape({n}));
+  offset = register_buffer("offset", torch::tensor(o).reshape({n}));
+}
+
+torch::Tensor InputNormalizerImpl::affine(const torch::Tensor& x) {
+  // Two single-rounding ops (not a fused addcmul) so every element is computed the same way
+  // whatever its position in a vectorised loop.
+  return x * scale + offset;
+}
+
+torch::Tensor InputNormalizerImpl::forward(const torch::Tensor& x) {
+  return torch::clamp(affine(x), -1.0, 1.0);
+}
+
+torch::Tensor InputNormalizerImpl::count_clamped(const torch::Tensor& x) {
+  return (affine(x).abs() > 1.0).sum(-1);
+}
+
+}  // namespace chdqn

@@ -1,0 +1,90 @@
+// QNetwork: the Q-function of every model in this project, as one torch module.
+//
+//     obs [K, B, D] ──► features ──► BatchedLinear ─ ReLU ─ ... ─ BatchedLinear ──► Q [K, B, A]
+//                       │
+//                       ├─ basis none       : raw state (the standard DQN baseline), or the
+//                       │                     normalised state if normalize_input (`mlp_norm`)
+//                       ├─ basis chebyshev  : InputNormalizer ─ ChebyshevLayer(N)  (Ch-DQN)
+//                       └─ basis fourier    : InputNormalizer ─ FourierLayer(N)    (control)
+//
+// K is the population: K independent networks (one per seed) held as batched weights, so one
+// op serves K agents; K = 1 is an ordinary network and also accepts [B, D] -> [B, A]. The
+// feature map has no parameters, so `features()` can run once per environment step and its
+// output be stored in the replay memory (Algorithm 1's "use preprocessed features"); `head()`
+// maps stored features to Q-values. Weights use LibTorch's default Linear initialisation
+// (U(-1/sqrt(fan_in), 1/sqrt(fan_in)) for weights and biases), drawn from the global torch
+// generator in reset() and, for training, re-drawn per member from that member's seed with
+// `initialize()`.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <torch/arg.h>
+#include <torch/nn/cloneable.h>
+#include <torch/nn/modules/container/modulelist.h>
+#include <torch/nn/pimpl.h>
+#include <torch/types.h>
+
+#include "nets/basis.h"
+#include "nets/batched_linear.h"
+#include "nets/features.h"
+
+namespace chdqn {
+
+struct QNetworkOptions {
+  QNetworkOptions(int64_t obs_dim, int64_t num_actions)
+      : obs_dim_(obs_dim), num_actions_(num_actions) {}
+  TORCH_ARG(int64_t, obs_dim);
+  TORCH_ARG(int64_t, num_actions);
+  TORCH_ARG(std::vector<int64_t>, hidden) = std::vector<int64_t>{64, 64};  // ReLU after each
+  TORCH_ARG(Basis, basis) = Basis::kNone;
+  TORCH_ARG(int64_t, degree) = 4;            // N, for chebyshev / fourier
+  TORCH_ARG(std::vector<double>, low);       // normaliser bounds (needed unless basis none and
+  TORCH_ARG(std::vector<double>, high);      //   normalize_input false)
+  TORCH_ARG(bool, normalize_input) = false;  // basis none only: feed the normalised state
+  TORCH_ARG(int64_t, population) = 1;        // K
+};
+
+// What one call of `features_with_stats` returns.
+struct FeatureBatch {
+  torch::Tensor features;  // [..., F]
+  torch::Tensor clamped;   // [...] int64: state entries the normaliser clamped (0 if none)
+};
+
+class QNetworkImpl : public torch::nn::Cloneable<QNetworkImpl> {
+ public:
+  explicit QNetworkImpl(QNetworkOptions options);
+  void reset() override;
+
+  // Re-draws every weight of member k from a generator seeded with member_seeds[k].
+  void initialize(std::span<const uint64_t> member_seeds);
+
+  // obs [K, B, D] (or [B, D] when K = 1) -> Q [K, B, A] (or [B, A]).
+  torch::Tensor forward(const torch::Tensor& obs);
+  torch::Tensor features(const torch::Tensor& obs);
+  FeatureBatch features_with_stats(const torch::Tensor& obs);
+  torch::Tensor head(const torch::Tensor& features);
+
+  int64_t feature_dim() const { return feature_dim_; }
+  bool uses_normalizer() const { return !normalizer_.is_empty(); }
+  // Trainable parameters of one member (sum of numel / K).
+  int64_t parameters_per_member() const;
+
+  QNetworkOptions options;
+
+ private:
+  InputNormalizer normalizer_{nullptr};
+  ChebyshevLayer chebyshev_{nullptr};
+  FourierLayer fourier_{nullptr};
+  std::vector<BatchedLinear> layers_;
+  int64_t feature_dim_ = 0;
+};
+TORCH_MODULE(QNetwork);
+
+// Sum of numel over a module's parameters.
+int64_t count_parameters(const torch::nn::Module& module);
+
+}  // namespace chdqn

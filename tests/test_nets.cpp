@@ -1,0 +1,290 @@
+// Module tests for the feature maps and Q-networks ([NET]): values against closed forms,
+// gradients against analytic derivatives, layout against the paper's Phi(s), clone and
+// save/load, seeding, parameter counts, and population members equal to single networks.
+#include <cmath>
+#include <filesystem>
+#include <limits>
+#include <numbers>
+#include <vector>
+
+#include <torch/torch.h>
+#include <catch2/catch.hpp>
+
+#include "nets/features.h"
+#include "nets/param_table.h"
+#include "nets/q_network.h"
+
+using namespace chdqn;
+
+namespace {
+
+torch::Tensor grid_with_ends() {
+  auto x = torch::linspace(-1.0, 1.0, 201, torch::kFloat32);
+  return x;  // includes exactly -1 and +1
+}
+
+double chebyshev_u(int n, double x) {  // second kind, U_n
+  if (n < 0) return 0.0;
+  double u0 = 1.0;
+  double u1 = 2.0 * x;
+  if (n == 0) return u0;
+  for (int k = 2; k <= n; ++k) {
+    const double u2 = 2.0 * x * u1 - u0;
+    u0 = u1;
+    u1 = u2;
+  }
+  return u1;
+}
+
+QNetworkOptions cartpole_options(Basis basis, int degree, int64_t population = 1) {
+  QNetworkOptions o(4, 2);
+  o.hidden({64, 64}).basis(basis).degree(degree).population(population);
+  o.low({-2.4, -3.0, -0.2095, -3.5}).high({2.4, 3.0, 0.2095, 3.5});
+  return o;
+}
+
+bool same(const torch::Tensor& a, const torch::Tensor& b) { return torch::equal(a, b); }
+
+}  // namespace
+
+TEST_CASE("ChebyshevLayer: T_n(x) = cos(n arccos x) on [-1, 1]", "[nets][chebyshev]") {
+  const int degree = GENERATE(0, 1, 2, 4, 8);
+  CAPTURE(degree);
+  ChebyshevLayer layer(degree);
+  const auto x = grid_with_ends();
+  const auto phi = layer->forward(x.unsqueeze(-1));  // [201, N + 1]
+  REQUIRE(phi.sizes() == torch::IntArrayRef({201, degree + 1}));
+  auto acc = phi.accessor<float, 2>();
+  for (int64_t i = 0; i < x.size(0); ++i) {
+    const double xi = x[i].item<double>();
+    for (int n = 0; n <= degree; ++n) {
+      const double expected = std::cos(n * std::acos(xi));
+      REQUIRE(acc[i][n] == Approx(expected).margin(2e-6 * (n + 1) * (n + 1)));
+    }
+  }
+  // The ends are exact: T_n(1) = 1, T_n(-1) = (-1)^n.
+  for (int n = 0; n <= degree; ++n) {
+    CHECK(acc[200][n] == 1.0F);
+    CHECK(acc[0][n] == (n % 2 == 0 ? 1.0F : -1.0F));
+  }
+}
+
+TEST_CASE("ChebyshevLayer: autograd gives dT_n/dx = n U_{n-1}(x)", "[nets][chebyshev]") {
+  const int degree = 8;
+  ChebyshevLayer layer(degree);
+  auto x = torch::linspace(-0.99, 0.99, 37, torch::kFloat64).requires_grad_(true);
+  const auto phi = layer->forward(x.unsqueeze(-1));  // [37, 9]
+  for (int n = 0; n <= degree; ++n) {
+    const auto grad = torch::autograd::grad({phi.select(1, n).sum()}, {x}, {}, true)[0];
+    for (int64_t i = 0; i < x.size(0); ++i) {
+      const double xi = x[i].item<double>();
+      CHECK(grad[i].item<double>() == Approx(n * chebyshev_u(n - 1, xi)).margin(1e-9));
+    }
+  }
+  // Finite differences (float64) on the whole layer.
+  auto xs = torch::rand({5, 3}, torch::kFloat64) * 1.8 - 0.9;
+  xs.requires_grad_(true);
+  const auto w = torch::randn({5, 3 * (degree + 1)}, torch::kFloat64);
+  const auto f = [&](const torch::Tensor& in) { return (layer->forward(in) * w).sum(); };
+  const auto g = torch::autograd::grad({f(xs)}, {xs})[0];
+  const double h = 1e-6;
+  for (int64_t i = 0; i < 5; ++i) {
+    for (int64_t j = 0; j < 3; ++j) {
+      auto plus = xs.detach().clone();
+      auto minus = xs.detach().clone();
+      plus[i][j] += h;
+      minus[i][j] -= h;
+      const double fd = (f(plus).item<double>() - f(minus).item<double>()) / (2 * h);
+      CHECK(g[i][j].item<double>() == Approx(fd).epsilon(1e-5).margin(1e-6));
+    }
+  }
+}
+
+TEST_CASE("ChebyshevLayer: output is ordered like the paper's Phi(s)", "[nets][chebyshev]") {
+  // Phi(s) = [T0(s1) .. TN(s1), T0(s2) .. TN(s2), ...]; for s = (0.5, -0.25), N = 3:
+  // T(0.5) = 1, 0.5, -0.5, -1;  T(-0.25) = 1, -0.25, -0.875, 0.6875.
+  ChebyshevLayer layer(3);
+  const auto phi = layer->forward(torch::tensor({0.5F, -0.25F}));
+  const auto expected = torch::tensor({1.0F, 0.5F, -0.5F, -1.0F, 1.0F, -0.25F, -0.875F, 0.6875F});
+  CHECK(same(phi, expected));
+  // Shapes: single [D], batched [B, D], population [K, B, D].
+  CHECK(layer->forward(torch::zeros({7, 2})).sizes() == torch::IntArrayRef({7, 8}));
+  CHECK(layer->forward(torch::zeros({3, 7, 2})).sizes() == torch::IntArrayRef({3, 7, 8}));
+  CHECK(layer->parameters().empty());
+  CHECK_THROWS_AS(ChebyshevLayer(-1), std::invalid_argument);
+}
+
+TEST_CASE("FourierLayer: cos(n pi (x + 1) / 2), same layout and size", "[nets][fourier]") {
+  FourierLayer layer(4);
+  const auto x = torch::tensor({-1.0F, 0.0F, 0.3F});
+  const auto phi = layer->forward(x);  // [15]
+  REQUIRE(phi.size(0) == 15);
+  for (int d = 0; d < 3; ++d) {
+    for (int n = 0; n <= 4; ++n) {
+      const double u = (x[d].item<double>() + 1.0) / 2.0;
+      CHECK(phi[d * 5 + n].item<double>() ==
+            Approx(std::cos(n * std::numbers::pi * u)).margin(1e-6));
+    }
+  }
+  CHECK(layer->parameters().empty());
+}
+
+TEST_CASE("InputNormalizer: maps [low, high] to [-1, 1], clamps, counts, keeps NaN",
+          "[nets][normalizer]") {
+  InputNormalizer norm(InputNormalizerOptions({-2.0, 0.0}, {2.0, 10.0}));
+  const auto x = torch::tensor({{-2.0F, 0.0F}, {2.0F, 10.0F}, {0.0F, 5.0F}, {4.0F, -5.0F}});
+  const auto z = norm->forward(x);
+  const auto expected = torch::tensor({{-1.0F, -1.0F}, {1.0F, 1.0F}, {0.0F, 0.0F}, {1.0F, -1.0F}});
+  CHECK(same(z, expected));
+  CHECK(same(norm->count_clamped(x), torch::tensor({0, 0, 0, 2}, torch::kInt64)));
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  CHECK(std::isnan(norm->forward(torch::tensor({nan, 1.0F}))[0].item<float>()));
+  CHECK_THROWS_AS(InputNormalizer(InputNormalizerOptions({0.0}, {0.0})), std::invalid_argument);
+  CHECK_THROWS_AS(InputNormalizer(InputNormalizerOptions({0.0, 1.0}, {1.0})),
+                  std::invalid_argument);
+}
+
+TEST_CASE("QNetwork: shapes, single and batched", "[nets][qnetwork]") {
+  const auto basis = GENERATE(Basis::kNone, Basis::kChebyshev, Basis::kFourier);
+  CAPTURE(to_string(basis));
+  QNetwork q(cartpole_options(basis, 4));
+  CHECK(q->forward(torch::zeros({5, 4})).sizes() == torch::IntArrayRef({5, 2}));
+  CHECK(q->forward(torch::zeros({1, 4})).sizes() == torch::IntArrayRef({1, 2}));
+  CHECK(q->forward(torch::zeros({1, 5, 4})).sizes() == torch::IntArrayRef({1, 5, 2}));
+  CHECK(q->feature_dim() == (basis == Basis::kNone ? 4 : 20));
+  QNetwork pop(cartpole_options(basis, 4, 3));
+  CHECK(pop->forward(torch::zeros({3, 5, 4})).sizes() == torch::IntArrayRef({3, 5, 2}));
+  CHECK_THROWS_AS(pop->forward(torch::zeros({5, 4})), std::invalid_argument);
+}
+
+TEST_CASE("QNetwork: clone() is an independent deep copy", "[nets][qnetwork]") {
+  QNetwork q(cartpole_options(Basis::kChebyshev, 4));
+  auto target = std::dynamic_pointer_cast<QNetworkImpl>(q->clone());
+  REQUIRE(target);
+  const auto x = torch::rand({8, 4});
+  CHECK(same(q->forward(x), target->forward(x)));
+  {
+    torch::NoGradGuard no_grad;
+    for (auto& p : target->parameters()) p.add_(1.0);
+  }
+  CHECK_FALSE(same(q->forward(x), target->forward(x)));
+  const auto before = q->forward(x).clone();
+  {
+    torch::NoGradGuard no_grad;
+    for (auto& p : q->parameters()) p.mul_(0.5);
+  }
+  CHECK_FALSE(same(before, q->forward(x)));
+  // The clone has its own buffers too.
+  CHECK(target->named_buffers()["normalizer.scale"].data_ptr() !=
+        q->named_buffers()["normalizer.scale"].data_ptr());
+}
+
+TEST_CASE("QNetwork: save/load round trip gives identical outputs", "[nets][qnetwork]") {
+  QNetwork q(cartpole_options(Basis::kChebyshev, 6));
+  const auto path = (std::filesystem::temp_directory_path() / "chdqn-test-qnet.pt").string();
+  torch::save(q, path);
+  torch::manual_seed(123);
+  QNetwork loaded(cartpole_options(Basis::kChebyshev, 6));
+  const auto x = torch::rand({16, 4}) * 4 - 2;
+  CHECK_FALSE(same(q->forward(x), loaded->forward(x)));
+  torch::load(loaded, path);
+  CHECK(same(q->forward(x), loaded->forward(x)));
+  std::filesystem::remove(path);
+}
+
+TEST_CASE("QNetwork: seeding", "[nets][qnetwork]") {
+  const auto params = [](const QNetwork& q) {
+    std::vector<torch::Tensor> out;
+    for (const auto& p : q->parameters()) out.push_back(p.detach().clone());
+    return out;
+  };
+  const auto equal = [](const std::vector<torch::Tensor>& a, const std::vector<torch::Tensor>& b) {
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      if (!torch::equal(a[i], b[i])) return false;
+    }
+    return a.size() == b.size();
+  };
+  SECTION("the same torch::manual_seed gives identical initial weights") {
+    torch::manual_seed(7);
+    QNetwork a(cartpole_options(Basis::kChebyshev, 4));
+    torch::manual_seed(7);
+    QNetwork b(cartpole_options(Basis::kChebyshev, 4));
+    torch::manual_seed(8);
+    QNetwork c(cartpole_options(Basis::kChebyshev, 4));
+    CHECK(equal(params(a), params(b)));
+    CHECK_FALSE(equal(params(a), params(c)));
+  }
+  SECTION("initialize(seeds) is reproducible and per member") {
+    QNetwork a(cartpole_options(Basis::kNone, 0));
+    QNetwork b(cartpole_options(Basis::kNone, 0));
+    const std::vector<uint64_t> s1 = {11};
+    a->initialize(s1);
+    b->initialize(s1);
+    CHECK(equal(params(a), params(b)));
+    // Member k of a population is initialised exactly like a single network with its seed.
+    QNetwork pop(cartpole_options(Basis::kNone, 0, 3));
+    const std::vector<uint64_t> seeds = {5, 11, 17};
+    pop->initialize(seeds);
+    const auto pp = params(pop);
+    const auto ap = params(a);
+    for (std::size_t i = 0; i < ap.size(); ++i) CHECK(torch::equal(pp[i][1], ap[i][0]));
+    CHECK_FALSE(torch::equal(pp[0][0], ap[0][0]));
+  }
+  SECTION("LibTorch's default Linear init range: U(-1/sqrt(fan_in), 1/sqrt(fan_in))") {
+    QNetwork q(cartpole_options(Basis::kChebyshev, 4));
+    const auto named = q->named_parameters();
+    const double bound = 1.0 / std::sqrt(20.0);
+    CHECK(named["fc0.weight"].abs().max().item<double>() <= bound);
+    CHECK(named["fc0.weight"].abs().max().item<double>() > 0.9 * bound);
+    CHECK(named["fc0.bias"].abs().max().item<double>() <= bound);
+  }
+}
+
+TEST_CASE("QNetwork: a population member computes exactly what a single network does",
+          "[nets][qnetwork][population]") {
+  const auto basis = GENERATE(Basis::kNone, Basis::kChebyshev);
+  QNetwork single(cartpole_options(basis, 4, 1));
+  QNetwork pop(cartpole_options(basis, 4, 4));
+  const std::vector<uint64_t> seeds = {1, 2, 3, 4};
+  const std::vector<uint64_t> three = {3};
+  pop->initialize(seeds);
+  single->initialize(three);
+  for (const int64_t batch : {1, 64}) {
+    const auto x = torch::rand({4, batch, 4}) * 4 - 2;
+    const auto qp = pop->forward(x);
+    const auto qs = single->forward(x.slice(0, 2, 3));
+    CHECK(same(qp[2], qs[0]));
+  }
+}
+
+TEST_CASE("QNetwork: parameter counts follow the analytic formula", "[nets][params]") {
+  // F*h1 + h1 + h1*h2 + h2 + h2*A + A, F = D (MLP) or D*(N+1) (Ch-DQN).
+  const auto formula = [](int64_t f, int64_t h, int64_t a) {
+    return f * h + h + h * h + h + h * a + a;
+  };
+  for (const auto& row : paper_parameter_table()) {
+    CAPTURE(row.env_id, row.model);
+    const int64_t d = row.env_id == "CartPole-v1" ? 4 : row.env_id == "MountainCar-v0" ? 2 : 6;
+    const int64_t a = row.env_id == "CartPole-v1" ? 2 : 3;
+    const int64_t h = row.env_id == "Acrobot-v1" ? 128 : 64;
+    const int64_t n = row.model == "mlp" ? -1 : std::stoi(row.model.substr(4));
+    CHECK(row.ours == formula(n < 0 ? d : d * (n + 1), h, a));
+  }
+  // CartPole matches the paper exactly.
+  for (const auto& row : paper_parameter_table()) {
+    if (row.env_id == "CartPole-v1") CHECK_FALSE(row.differs());
+  }
+  QNetwork pop(cartpole_options(Basis::kChebyshev, 4, 5));
+  CHECK(pop->parameters_per_member() == 5634);
+}
+
+TEST_CASE("QNetwork: non-finite input is visible in the output", "[nets][qnetwork]") {
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const float inf = std::numeric_limits<float>::infinity();
+  QNetwork cheb(cartpole_options(Basis::kChebyshev, 4));
+  QNetwork mlp(cartpole_options(Basis::kNone, 0));
+  const auto bad = torch::tensor({{0.0F, nan, 0.0F, 0.0F}, {inf, 0.0F, 0.0F, 0.0F}});
+  // NaN is not clamped away by the normaliser; +inf is (it is a legal, if extreme, value).
+  CHECK_FALSE(torch::isfinite(cheb->forward(bad)[0]).all().item<bool>());
+  CHECK_FALSE(torch::isfinite(mlp->forward(bad)).all().item<bool>());
+}
