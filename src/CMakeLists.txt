@@ -27,15 +27,37 @@ add_library(chdqn_core STATIC
   nets/features.cpp
   nets/batched_linear.cpp
   nets/q_network.cpp
-  nets/param_table.cpp)
+  nets/param_table.cpp
+  nets/flat_parameters.cpp
+  core/files.cpp
+  core/signals.cpp
+  core/runtime.cpp
+  dqn/config.cpp
+  dqn/flat_adam.cpp
+  dqn/replay.cpp
+  dqn/checkpoint.cpp
+  dqn/run_files.cpp
+  dqn/progress.cpp
+  dqn/train.cpp)
 target_include_directories(chdqn_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(chdqn_core PUBLIC chdqn_envs torch fmt::fmt PRIVATE chdqn_options)
+target_link_libraries(chdqn_core
+  PUBLIC chdqn_envs chdqn_version torch fmt::fmt spdlog::spdlog
+  PRIVATE nlohmann_json::nlohmann_json chdqn_options ${CMAKE_DL_LIBS})
 target_precompile_headers(chdqn_core PRIVATE <torch/torch.h>)
+
+# --- configuration: the only code that includes yaml-cpp -------------------------------------
+add_library(chdqn_config STATIC
+  config/yaml_tree.cpp
+  config/yaml_config.cpp)
+target_include_directories(chdqn_config PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(chdqn_config PUBLIC chdqn_envs yaml-cpp fmt::fmt PRIVATE chdqn_options)
 
 # --- command line ----------------------------------------------------------------------------
 add_executable(chdqn
   cli/main.cpp
   cli/cmd_replay.cpp
-  cli/cmd_params.cpp)
-target_link_libraries(chdqn PRIVATE chdqn_core chdqn_envs chdqn_version CLI11::CLI11 chdqn_options)
+  cli/cmd_params.cpp
+  cli/cmd_train.cpp)
+target_link_libraries(chdqn PRIVATE chdqn_core chdqn_config chdqn_envs chdqn_version CLI11::CLI11
+                                    spdlog::spdlog chdqn_options)
 set_target_properties(chdqn PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

@@ -24,5 +24,6 @@ struct Command {
 
 Command add_replay_command(CLI::App& app);
 Command add_params_command(CLI::App& app);
+Command add_train_command(CLI::App& app);
 
 }  // namespace chdqn::cli

@@ -9,16 +9,23 @@
 #include "cli/commands.h"
 #include "core/version.h"
 
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
 int main(int argc, char** argv) {
   using namespace chdqn::cli;
   CLI::App app{"chdqn: Chebyshev-DQN (Yazdannik et al.) and its baselines, in C++/LibTorch"};
   app.set_version_flag("--version", std::string(chdqn::build_info().version) + " (" +
                                         chdqn::build_info().git_commit + ")");
   app.require_subcommand(1);
+  // Logs and progress go to stderr; stdout carries results.
+  spdlog::set_default_logger(spdlog::stderr_color_mt("chdqn"));
+  spdlog::set_pattern("%Y-%m-%d %H:%M:%S %^%l%$ %v");
 
   const std::vector<Command> commands = {
       add_replay_command(app),
       add_params_command(app),
+      add_train_command(app),
   };
 
   try {

@@ -1,0 +1,28 @@
+// What the process is running on: the BLAS library actually loaded (LibTorch calls
+// libblas.so.3, which Debian's alternatives may point at OpenBLAS or the slow reference BLAS),
+// its thread count, and LibTorch's thread settings. Reported by `chdqn bench` and summary.json.
+#pragma once
+
+#include <string>
+
+namespace chdqn {
+
+struct RuntimeInfo {
+  std::string blas_library;  // resolved path of the loaded libblas (or "not loaded")
+  std::string blas_kind;     // "openblas", "reference", or "other"
+  int blas_threads = -1;     // openblas_get_num_threads(), -1 if unknown
+  int torch_threads = -1;    // at::get_num_threads()
+  int torch_interop_threads = -1;
+  std::string torch_version;
+};
+
+// Limits OpenBLAS (if loaded) and LibTorch to `threads` intra-op threads, one inter-op thread.
+void set_compute_threads(int threads);
+
+RuntimeInfo runtime_info();
+
+// Routes LibTorch warnings to spdlog, dropping the gradient-layout notice that the flat
+// parameter buffer (nets/flat_parameters.h) triggers by design. Idempotent.
+void install_torch_warning_filter();
+
+}  // namespace chdqn

@@ -1,0 +1,118 @@
+// RunConfig: everything one training run needs, as plain typed structs with documented
+// defaults. YAML is parsed into these once, at the edge (src/config/); the trainer never sees
+// YAML. docs/configuration.md documents every key (the key path is the field path).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "nets/basis.h"
+
+namespace chdqn {
+
+struct NetworkConfig {
+  std::string model = "mlp";            // label used in run names and reports (mlp, cheb4, ...)
+  Basis basis = Basis::kNone;           // none | chebyshev | fourier
+  int degree = 4;                       // N for chebyshev / fourier (features T0..TN)
+  std::vector<int> hidden = {64, 64};   // hidden layer widths (ReLU after each)
+  std::string activation = "relu";      // only relu (the paper's)
+  bool normalize_input = false;         // basis none: feed the normalised, clamped state
+  int match_parameters_of_degree = -1;  // >= 0: widen the MLP to the parameter count of the
+                                        //   Ch-DQN of this degree (the mlp_wide control)
+};
+
+struct NormalizerConfig {
+  std::vector<double> low;   // per observation dimension, mapped to -1 (default: per env)
+  std::vector<double> high;  // per observation dimension, mapped to +1
+};
+
+enum class LossKind { kMse, kHuber };
+
+struct DqnConfig {
+  double gamma = 0.99;          // discount (paper Table 1)
+  double learning_rate = 1e-3;  // Adam step size
+  double adam_beta1 = 0.9;      // Adam (PyTorch defaults)
+  double adam_beta2 = 0.999;
+  double adam_eps = 1e-8;
+  int batch_size = 64;             // minibatch (paper Table 1)
+  int replay_capacity = 50000;     // uniform replay memory (paper Table 1)
+  int target_update_every = 500;   // C: hard copy theta- <- theta every C env steps (Table 1)
+  int learning_starts = 1000;      // env steps before the first gradient step
+  int train_every = 1;             // env steps per gradient step (1: Algorithm 1)
+  LossKind loss = LossKind::kMse;  // mse (the paper's) | huber
+  double huber_delta = 1.0;        // Huber threshold
+  double max_grad_norm = 0.0;      // clip the global gradient norm; 0 = off
+};
+
+struct ExplorationConfig {
+  double epsilon_start = 1.0;   // epsilon at env step 0
+  double epsilon_end = 0.05;    // epsilon after decay_steps (then constant)
+  int64_t decay_steps = 10000;  // linear decay length in env steps
+};
+
+struct BudgetConfig {
+  int64_t episodes = 0;  // stop after this many training episodes (0: no episode limit)
+  int64_t steps = 0;     // stop after this many env steps (0: no step limit); one must be > 0
+};
+
+struct EvaluationConfig {
+  int every_episodes = 0;  // run a greedy evaluation every K training episodes (0: only at end)
+  int episodes = 10;       // greedy (epsilon = 0) episodes per evaluation
+};
+
+struct CheckpointConfig {
+  int every_episodes = 100;  // save a resumable checkpoint every K episodes (0: only on signal)
+};
+
+enum class ShapingKind { kNone, kHeightBonus, kPotential };
+
+struct RewardShapingConfig {
+  ShapingKind kind = ShapingKind::kNone;  // none | height_bonus | potential
+  double coef = 0.0;                      // bonus = coef * height (height_bonus), or the
+                                          //   potential Phi = coef * height (potential)
+};
+
+struct SolveConfig {
+  double threshold = 0.0;  // "solved" when the mean return of the last `window` training
+  int window = 100;        //   episodes reaches this (default: Gymnasium's reward_threshold)
+};
+
+struct RunConfig {
+  std::string env = "CartPole-v1";                      // Gymnasium id
+  uint64_t seed = 0;                                    // drives every random stream of the run
+  std::string run_name = "{env}__{model}__seed{seed}";  // folder under out_dir; {env} {model}
+                                                        //   {seed} are substituted
+  std::string out_dir = "results/runs";
+  NetworkConfig network;
+  NormalizerConfig normalizer;
+  DqnConfig dqn;
+  ExplorationConfig exploration;
+  BudgetConfig budget;
+  EvaluationConfig evaluation;
+  CheckpointConfig checkpoint;
+  RewardShapingConfig reward_shaping;
+  SolveConfig solve;
+  int score_window = 100;  // final score = mean return of the last `score_window` episodes
+  int threads = 1;         // LibTorch intra-op threads (parallelism comes from parallel runs)
+};
+
+std::string to_string(LossKind kind);
+std::string to_string(ShapingKind kind);
+
+// Short env names used in run folders: CartPole-v1 -> cartpole.
+std::string short_env_name(const std::string& env_id);
+
+// run_name with {env}, {model} and {seed} substituted.
+std::string resolved_run_name(const RunConfig& config);
+
+// Defaults that depend on the environment: normaliser bounds, solve threshold, hidden sizes.
+RunConfig default_run_config(const std::string& env_id);
+
+// The per-env default normaliser bounds (docs/networks.md justifies each).
+NormalizerConfig default_normalizer(const std::string& env_id);
+
+// Checks every value; throws ConfigError naming the key path and the problem.
+void validate(const RunConfig& config);
+
+}  // namespace chdqn

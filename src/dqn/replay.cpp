@@ -1,0 +1,83 @@
+#include "dqn/replay.h"
+
+#include <cstring>
+#include <stdexcept>
+
+#include <torch/torch.h>
+
+namespace chdqn {
+
+ReplayMemory::ReplayMemory(int64_t population, int64_t capacity, int64_t feature_dim,
+                           int64_t batch_size)
+    : population_(population),
+      capacity_(capacity),
+      feature_dim_(feature_dim),
+      batch_size_(batch_size) {
+  if (population < 1 || capacity < 1 || feature_dim < 1 || batch_size < 1) {
+    throw std::invalid_argument("ReplayMemory: population, capacity, feature_dim, batch > 0");
+  }
+  phi_ = torch::zeros({population, capacity, feature_dim});
+  next_phi_ = torch::zeros({population, capacity, feature_dim});
+  action_ = torch::zeros({population, capacity}, torch::kInt64);
+  reward_ = torch::zeros({population, capacity});
+  terminated_ = torch::zeros({population, capacity}, torch::kBool);
+  batch_ = ReplayBatch{torch::zeros({population, batch_size, feature_dim}),
+                       torch::zeros({population, batch_size}, torch::kInt64),
+                       torch::zeros({population, batch_size}),
+                       torch::zeros({population, batch_size, feature_dim}),
+                       torch::zeros({population, batch_size}, torch::kBool)};
+}
+
+int64_t ReplayMemory::bytes() const {
+  return population_ * capacity_ *
+         (2 * feature_dim_ * static_cast<int64_t>(sizeof(float)) + 8 + 4 + 1);
+}
+
+void ReplayMemory::store(int64_t k, const float* phi, int64_t action, float reward,
+                         const float* next_phi, bool terminated) {
+  const int64_t row = k * capacity_ + position_;
+  const auto nbytes = static_cast<std::size_t>(feature_dim_) * sizeof(float);
+  std::memcpy(phi_.data_ptr<float>() + row * feature_dim_, phi, nbytes);
+  std::memcpy(next_phi_.data_ptr<float>() + row * feature_dim_, next_phi, nbytes);
+  action_.data_ptr<int64_t>()[row] = action;
+  reward_.data_ptr<float>()[row] = reward;
+  terminated_.data_ptr<bool>()[row] = terminated;
+}
+
+void ReplayMemory::advance() {
+  position_ = (position_ + 1) % capacity_;
+  if (size_ < capacity_) ++size_;
+}
+
+const ReplayBatch& ReplayMemory::sample(std::span<Rng> rngs) {
+  if (static_cast<int64_t>(rngs.size()) != population_) {
+    throw std::invalid_argument("ReplayMemory::sample: one generator per member");
+  }
+  if (size_ == 0) throw std::logic_error("ReplayMemory::sample: the memory is empty");
+  const auto nbytes = static_cast<std::size_t>(feature_dim_) * sizeof(float);
+  const float* phi = phi_.data_ptr<float>();
+  const float* next_phi = next_phi_.data_ptr<float>();
+  const int64_t* action = action_.data_ptr<int64_t>();
+  const float* reward = reward_.data_ptr<float>();
+  const bool* term = terminated_.data_ptr<bool>();
+  float* bphi = batch_.phi.data_ptr<float>();
+  float* bnext = batch_.next_phi.data_ptr<float>();
+  int64_t* baction = batch_.action.data_ptr<int64_t>();
+  float* breward = batch_.reward.data_ptr<float>();
+  bool* bterm = batch_.terminated.data_ptr<bool>();
+  for (int64_t k = 0; k < population_; ++k) {
+    for (int64_t b = 0; b < batch_size_; ++b) {
+      const int64_t row =
+          k * capacity_ + static_cast<int64_t>(rngs[k].uniform_int(static_cast<uint64_t>(size_)));
+      const int64_t out = k * batch_size_ + b;
+      std::memcpy(bphi + out * feature_dim_, phi + row * feature_dim_, nbytes);
+      std::memcpy(bnext + out * feature_dim_, next_phi + row * feature_dim_, nbytes);
+      baction[out] = action[row];
+      breward[out] = reward[row];
+      bterm[out] = term[row];
+    }
+  }
+  return batch_;
+}
+
+}  // namespace chdqn
