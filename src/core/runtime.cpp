@@ -24,8 +24,8 @@ int find_blas(dl_phdr_info* info, size_t /*size*/, void* data) {
 
 class FilteringWarningHandler : public c10::WarningHandler {
  public:
-  void process(const c10::Warning& warning) override {
-    const std::string& msg = warning.msg();
+  void process(const c10::SourceLocation& /*where*/, const std::string& msg,
+               const bool /*verbatim*/) override {
     if (msg.find("gradient layout contract") != std::string::npos) return;
     spdlog::warn("LibTorch: {}", msg);
   }
@@ -35,7 +35,7 @@ class FilteringWarningHandler : public c10::WarningHandler {
 
 void install_torch_warning_filter() {
   static FilteringWarningHandler handler;
-  c10::WarningUtils::set_warning_handler(&handler);
+  c10::Warning::set_warning_handler(&handler);
 }
 
 void set_compute_threads(int threads) {
