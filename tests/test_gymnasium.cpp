@@ -16,36 +16,15 @@
 
 #include "envs/acrobot.h"
 #include "envs/trajectory.h"
+#include "test_util.h"
 
 using namespace chdqn;
 
 namespace {
 
-const std::string kData = CHDQN_TEST_DATA;
+using test::run_cli;
 
-std::string data_file(const std::string& name) { return kData + "/gymnasium/" + name; }
-
-// A fresh path under the system temp directory (the file is not created).
-std::string temp_path(const std::string& suffix) {
-  static int counter = 0;
-  return (std::filesystem::temp_directory_path() /
-          ("chdqn-test-" + std::to_string(::getpid()) + "-" + std::to_string(counter++) + suffix))
-      .string();
-}
-
-int run_cli(const std::string& args, std::string* output = nullptr) {
-  const std::string out_path = temp_path("-cli.txt");
-  const std::string cmd = std::string(CHDQN_BINARY) + " " + args + " > " + out_path + " 2>&1";
-  const int status = std::system(cmd.c_str());
-  if (output != nullptr) {
-    std::ifstream in(out_path);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    *output = ss.str();
-  }
-  std::remove(out_path.c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
+std::string data_file(const std::string& name) { return test::kData + "/gymnasium/" + name; }
 
 }  // namespace
 
@@ -155,6 +134,7 @@ TEST_CASE("numpy's float32 sin/cos kernel differs from float64 trig where Gymnas
 
 TEST_CASE("chdqn replay: exit codes and messages", "[gymnasium][cli]") {
   std::string out;
+  test::TempDir tmp;
   SECTION("all three files match: exit 0") {
     CHECK(run_cli("replay " + data_file("cartpole_v1.json") + " " +
                       data_file("mountaincar_v0.json") + " " + data_file("acrobot_v1.json"),
@@ -172,7 +152,7 @@ TEST_CASE("chdqn replay: exit codes and messages", "[gymnasium][cli]") {
     const auto pos = text.find("\"r\": -1.0");
     REQUIRE(pos != std::string::npos);
     text.replace(pos, 9, "\"r\": -2.0");
-    const std::string path = temp_path("-corrupt.json");
+    const std::string path = tmp / "corrupt.json";
     std::ofstream(path) << text;
     CHECK(run_cli("replay " + path, &out) == 1);
     CHECK_THAT(out, Catch::Contains("MountainCar-v0: 20 episodes, 2766 steps, 2 mismatches"));
@@ -180,7 +160,7 @@ TEST_CASE("chdqn replay: exit codes and messages", "[gymnasium][cli]") {
     std::remove(path.c_str());
   }
   SECTION("a truncated file: exit 2 naming the file") {
-    const std::string path = temp_path("-truncated.json");
+    const std::string path = tmp / "truncated.json";
     std::ofstream(path) << "{\"schema_version\": 1, \"env_id\": \"CartPole-v1\", \"episo";
     CHECK(run_cli("replay " + path, &out) == 2);
     CHECK_THAT(out, Catch::Contains(path) && Catch::Contains("not valid JSON"));
@@ -191,7 +171,7 @@ TEST_CASE("chdqn replay: exit codes and messages", "[gymnasium][cli]") {
     CHECK_THAT(out, Catch::Contains("/nonexistent/trajectory.json: cannot open file"));
   }
   SECTION("a file of another schema: exit 2 naming the key") {
-    const std::string path = temp_path("-schema.json");
+    const std::string path = tmp / "schema.json";
     std::ofstream(path)
         << R"({"schema_version": 1, "env_id": "CartPole-v1", "max_episode_steps": 500, "episodes": [{"id": 0}]})";
     CHECK(run_cli("replay " + path, &out) == 2);

@@ -34,6 +34,20 @@ class Section {
     out = convert<T>(v, join(key));
   }
 
+  // A string key whose value must be one of `choices` (parsed by `parse`).
+  template <class Enum, class Parse>
+  void get_choice(const std::string& key, Enum& out, Parse parse, const char* choices) {
+    std::string text;
+    get(key, text);
+    if (text.empty()) return;
+    const auto v = parse(text);
+    if (!v) {
+      const YAML::Node& map = node_;
+      fail_at(map[key], join(key), fmt::format("'{}' is not one of {}", text, choices));
+    }
+    out = *v;
+  }
+
   Section sub(const std::string& key) {
     known_.push_back(key);
     const YAML::Node& map = node_;
@@ -111,17 +125,6 @@ class Section {
   std::vector<std::string> known_;
 };
 
-template <class Enum, class Parse>
-void get_enum(Section& s, const std::string& key, Enum& out, Parse parse, const char* choices,
-              const std::string& path) {
-  std::string text;
-  s.get(key, text);
-  if (text.empty()) return;
-  const auto v = parse(text);
-  if (!v) throw ConfigError(path, fmt::format("'{}' is not one of {}", text, choices));
-  out = *v;
-}
-
 std::optional<LossKind> parse_loss(const std::string& s) {
   if (s == "mse") return LossKind::kMse;
   if (s == "huber") return LossKind::kHuber;
@@ -162,7 +165,7 @@ RunConfig from_tree(const YAML::Node& root, const TreeSource& src) {
 
   Section net = top.sub("network");
   net.get("model", c.network.model);
-  get_enum(net, "basis", c.network.basis, parse_basis, "none, chebyshev, fourier", "network.basis");
+  net.get_choice("basis", c.network.basis, parse_basis, "none, chebyshev, fourier");
   net.get("degree", c.network.degree);
   net.get("hidden", c.network.hidden);
   net.get("activation", c.network.activation);
@@ -186,7 +189,7 @@ RunConfig from_tree(const YAML::Node& root, const TreeSource& src) {
   dqn.get("target_update_every", c.dqn.target_update_every);
   dqn.get("learning_starts", c.dqn.learning_starts);
   dqn.get("train_every", c.dqn.train_every);
-  get_enum(dqn, "loss", c.dqn.loss, parse_loss, "mse, huber", "dqn.loss");
+  dqn.get_choice("loss", c.dqn.loss, parse_loss, "mse, huber");
   dqn.get("huber_delta", c.dqn.huber_delta);
   dqn.get("max_grad_norm", c.dqn.max_grad_norm);
   dqn.done();
@@ -212,8 +215,7 @@ RunConfig from_tree(const YAML::Node& root, const TreeSource& src) {
   ck.done();
 
   Section sh = top.sub("reward_shaping");
-  get_enum(sh, "kind", c.reward_shaping.kind, parse_shaping, "none, height_bonus, potential",
-           "reward_shaping.kind");
+  sh.get_choice("kind", c.reward_shaping.kind, parse_shaping, "none, height_bonus, potential");
   sh.get("coef", c.reward_shaping.coef);
   sh.done();
 

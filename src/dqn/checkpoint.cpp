@@ -166,11 +166,12 @@ MemberCheckpoint load_checkpoint(const fs::path& file) {
   }
 }
 
-int64_t checkpoint_step(const fs::path& file) {
+CheckpointInfo checkpoint_info(const fs::path& file) {
   try {
     torch::serialize::InputArchive archive;
     archive.load_from(file.string());
-    return read_meta(archive, file).at("global_step").get<int64_t>();
+    const json meta = read_meta(archive, file);
+    return {meta.at("global_step").get<int64_t>(), meta.at("fingerprint").get<std::string>()};
   } catch (const std::exception& e) {
     const std::string what = e.what();
     if (what.rfind(file.string(), 0) == 0) throw;

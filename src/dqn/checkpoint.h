@@ -73,7 +73,11 @@ std::vector<std::filesystem::path> checkpoint_files(const std::filesystem::path&
 // Reads a checkpoint; throws std::runtime_error naming the file if it is corrupt.
 MemberCheckpoint load_checkpoint(const std::filesystem::path& file);
 
-// Reads only the global step of a checkpoint (cheap check for population consistency).
-int64_t checkpoint_step(const std::filesystem::path& file);
+// Reads only the step and fingerprint of a checkpoint (throws like load_checkpoint).
+struct CheckpointInfo {
+  int64_t global_step = 0;
+  std::string fingerprint;
+};
+CheckpointInfo checkpoint_info(const std::filesystem::path& file);
 
 }  // namespace chdqn

@@ -20,11 +20,15 @@ struct NetworkConfig {
   bool normalize_input = false;         // basis none: feed the normalised, clamped state
   int match_parameters_of_degree = -1;  // >= 0: widen the MLP to the parameter count of the
                                         //   Ch-DQN of this degree (the mlp_wide control)
+
+  bool operator==(const NetworkConfig&) const = default;
 };
 
 struct NormalizerConfig {
   std::vector<double> low;   // per observation dimension, mapped to -1 (default: per env)
   std::vector<double> high;  // per observation dimension, mapped to +1
+
+  bool operator==(const NormalizerConfig&) const = default;
 };
 
 enum class LossKind { kMse, kHuber };
@@ -43,26 +47,36 @@ struct DqnConfig {
   LossKind loss = LossKind::kMse;  // mse (the paper's) | huber
   double huber_delta = 1.0;        // Huber threshold
   double max_grad_norm = 0.0;      // clip the global gradient norm; 0 = off
+
+  bool operator==(const DqnConfig&) const = default;
 };
 
 struct ExplorationConfig {
   double epsilon_start = 1.0;   // epsilon at env step 0
   double epsilon_end = 0.05;    // epsilon after decay_steps (then constant)
   int64_t decay_steps = 10000;  // linear decay length in env steps
+
+  bool operator==(const ExplorationConfig&) const = default;
 };
 
 struct BudgetConfig {
   int64_t episodes = 0;  // stop after this many training episodes (0: no episode limit)
   int64_t steps = 0;     // stop after this many env steps (0: no step limit); one must be > 0
+
+  bool operator==(const BudgetConfig&) const = default;
 };
 
 struct EvaluationConfig {
   int every_episodes = 0;  // run a greedy evaluation every K training episodes (0: only at end)
   int episodes = 10;       // greedy (epsilon = 0) episodes per evaluation
+
+  bool operator==(const EvaluationConfig&) const = default;
 };
 
 struct CheckpointConfig {
   int every_episodes = 100;  // save a resumable checkpoint every K episodes (0: only on signal)
+
+  bool operator==(const CheckpointConfig&) const = default;
 };
 
 enum class ShapingKind { kNone, kHeightBonus, kPotential };
@@ -71,11 +85,15 @@ struct RewardShapingConfig {
   ShapingKind kind = ShapingKind::kNone;  // none | height_bonus | potential
   double coef = 0.0;                      // bonus = coef * height (height_bonus), or the
                                           //   potential Phi = coef * height (potential)
+
+  bool operator==(const RewardShapingConfig&) const = default;
 };
 
 struct SolveConfig {
   double threshold = 0.0;  // "solved" when the mean return of the last `window` training
   int window = 100;        //   episodes reaches this (default: Gymnasium's reward_threshold)
+
+  bool operator==(const SolveConfig&) const = default;
 };
 
 struct RunConfig {
@@ -95,6 +113,8 @@ struct RunConfig {
   SolveConfig solve;
   int score_window = 100;  // final score = mean return of the last `score_window` episodes
   int threads = 1;         // LibTorch intra-op threads (parallelism comes from parallel runs)
+
+  bool operator==(const RunConfig&) const = default;
 };
 
 std::string to_string(LossKind kind);

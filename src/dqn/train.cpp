@@ -102,31 +102,26 @@ int64_t count_network_parameters(const RunConfig& config) {
 
 namespace {
 
-// Members of one population may differ only in seed and run folder.
+// Members of one population may differ only in their seed (which also names their folder).
 void check_population(const std::vector<MemberSpec>& members) {
   if (members.empty()) throw ConfigError("", "no runs to train");
+  std::set<uint64_t> seeds;
   std::set<fs::path> dirs;
   for (const MemberSpec& m : members) {
     validate(m.config);
-    if (m.fingerprint != members.front().fingerprint &&
-        m.config.seed == members.front().config.seed) {
-      throw ConfigError("seed", "population members must have distinct seeds");
+    if (!seeds.insert(m.config.seed).second) {
+      throw ConfigError("seed",
+                        fmt::format("seed {} appears twice in one population", m.config.seed));
     }
     const fs::path dir = fs::path(m.config.out_dir) / resolved_run_name(m.config);
     if (!dirs.insert(dir).second) {
       throw ConfigError("run_name", fmt::format("two members write to {}", dir.string()));
     }
-    const RunConfig& a = m.config;
-    const RunConfig& b = members.front().config;
-    const bool same =
-        a.env == b.env && a.network.basis == b.network.basis &&
-        a.network.degree == b.network.degree && a.network.hidden == b.network.hidden &&
-        a.dqn.replay_capacity == b.dqn.replay_capacity && a.dqn.batch_size == b.dqn.batch_size &&
-        a.budget.steps == b.budget.steps && a.budget.episodes == b.budget.episodes;
-    if (!same) {
+    RunConfig same_seed = m.config;
+    same_seed.seed = members.front().config.seed;
+    if (!(same_seed == members.front().config)) {
       throw ConfigError("",
-                        "population members must share their config (only seed and "
-                        "run_name may differ)");
+                        "population members must share their config (only the seed may differ)");
     }
   }
 }
@@ -175,7 +170,16 @@ TrainResult train(const std::vector<MemberSpec>& members, const TrainOptions& op
     }
     std::vector<int64_t> steps;
     if (options.resume) {
-      for (const auto& f : checkpoint_files(dir)) steps.push_back(checkpoint_step(f));
+      for (const auto& f : checkpoint_files(dir)) {
+        const CheckpointInfo info = checkpoint_info(f);
+        if (info.fingerprint != m.fingerprint) {
+          throw std::runtime_error(fmt::format(
+              "{}: the checkpoint was made with a different config; resume with the run's "
+              "config.yaml, or start over with --overwrite",
+              f.string()));
+        }
+        steps.push_back(info.global_step);
+      }
     }
     pending.emplace_back(&m, steps);
   }

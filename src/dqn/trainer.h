@@ -106,6 +106,8 @@ class Trainer {
     RunStatus status = RunStatus::kCompleted;
     std::string message;
     int64_t diverged_at_step = -1;
+    int64_t env_steps = 0;         // env steps when it finished (members finish apart)
+    int64_t gradient_updates = 0;  // gradient steps when it finished
     int64_t episodes() const { return static_cast<int64_t>(history.returns.size()); }
   };
 

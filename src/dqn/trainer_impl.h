@@ -56,12 +56,10 @@ Trainer<Env>::Trainer(const std::vector<MemberSpec>& members, const TrainOptions
   std::vector<int64_t> fresh;
   for (int64_t k = 0; k < k_; ++k) {
     Member& m = members_[k];
-    std::filesystem::create_directories(m.dir);
-    atomic_write(m.dir / "config.yaml", m.spec.resolved_yaml);
     std::optional<MemberCheckpoint> ckpt;
     if (resume_step >= 0) {
       for (const auto& file : checkpoint_files(m.dir)) {
-        if (checkpoint_step(file) == resume_step) {
+        if (checkpoint_info(file).global_step == resume_step) {
           ckpt = load_checkpoint(file);
           break;
         }
@@ -71,10 +69,10 @@ Trainer<Env>::Trainer(const std::vector<MemberSpec>& members, const TrainOptions
             fmt::format("{}: no checkpoint at env step {}", m.dir.string(), resume_step));
       }
     }
-    std::filesystem::remove(m.dir / "summary.json");
     if (ckpt) {
       restore(k, *ckpt);
     } else {
+      std::filesystem::create_directories(m.dir);
       m.curve.emplace(m.dir / "curve.csv", kCurveHeader, 0);
       m.eval.emplace(m.dir / "eval.csv", kEvalHeader, 0);
       m.obs = m.env.reset(m.reset_rng);
@@ -85,6 +83,10 @@ Trainer<Env>::Trainer(const std::vector<MemberSpec>& members, const TrainOptions
   if (!fresh.empty()) {
     compute_features(fresh);
     adopt_features(fresh);
+  }
+  for (Member& m : members_) {
+    atomic_write(m.dir / "config.yaml", m.spec.resolved_yaml);
+    std::filesystem::remove(m.dir / "summary.json");
   }
   global_step_ = std::max<int64_t>(resume_step, 0);
 }
@@ -378,6 +380,8 @@ void Trainer<Env>::finish_member(Member& m, RunStatus status, const std::string&
   m.active = false;
   m.status = status;
   m.message = message;
+  m.env_steps = global_step_;
+  m.gradient_updates = gradient_updates_;
   const auto& c = config();
   if (status == RunStatus::kCompleted && c.evaluation.episodes > 0) {
     // The final greedy evaluation, unless one just ran after this very episode.
@@ -594,7 +598,7 @@ TrainResult Trainer<Env>::run() {
         .status = m.status,
         .message = m.message,
         .episodes = m.episodes(),
-        .env_steps = global_step_,
+        .env_steps = m.env_steps,
         .final_score = tail_mean(m.history.returns, static_cast<std::size_t>(c.score_window)),
         .final_eval = m.history.last_eval,
         .solved_at_episode = m.history.solved_at_episode});

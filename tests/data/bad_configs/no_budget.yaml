@@ -1,0 +1,2 @@
+# expect: budget: set budget.episodes or budget.steps
+env: CartPole-v1

@@ -1,0 +1,4 @@
+# expect: network.basis: 'legendre' is not one of none, chebyshev, fourier
+env: CartPole-v1
+budget: {episodes: 10}
+network: {basis: legendre}

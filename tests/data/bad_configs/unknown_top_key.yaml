@@ -1,0 +1,3 @@
+# expect: budgte: unknown key
+env: CartPole-v1
+budgte: {episodes: 10}
