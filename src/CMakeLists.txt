@@ -48,16 +48,19 @@ target_precompile_headers(chdqn_core PRIVATE <torch/torch.h>)
 # --- configuration: the only code that includes yaml-cpp -------------------------------------
 add_library(chdqn_config STATIC
   config/yaml_tree.cpp
-  config/yaml_config.cpp)
+  config/yaml_config.cpp
+  config/sweep.cpp)
 target_include_directories(chdqn_config PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(chdqn_config PUBLIC chdqn_envs yaml-cpp fmt::fmt PRIVATE chdqn_options)
+target_link_libraries(chdqn_config PUBLIC chdqn_core yaml-cpp fmt::fmt
+                                   PRIVATE nlohmann_json::nlohmann_json chdqn_options)
 
 # --- command line ----------------------------------------------------------------------------
 add_executable(chdqn
   cli/main.cpp
   cli/cmd_replay.cpp
   cli/cmd_params.cpp
-  cli/cmd_train.cpp)
+  cli/cmd_train.cpp
+  cli/cmd_sweep.cpp)
 target_link_libraries(chdqn PRIVATE chdqn_core chdqn_config chdqn_envs chdqn_version CLI11::CLI11
                                     spdlog::spdlog chdqn_options)
 set_target_properties(chdqn PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

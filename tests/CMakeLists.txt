@@ -37,3 +37,10 @@ target_compile_definitions(chdqn_core_tests PRIVATE CHDQN_SOURCE_DIR="${CMAKE_SO
 chdqn_test_group(chdqn_core_tests config "[config]")
 chdqn_test_group(chdqn_core_tests dqn "[dqn]")
 chdqn_test_group(chdqn_core_tests resume "[resume]")
+
+# The report scripts (Debian's python3 + numpy + matplotlib + pytest) and the sweep runner.
+add_test(NAME scripts COMMAND /usr/bin/python3 -m pytest -q ${CMAKE_SOURCE_DIR}/scripts/tests
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+add_test(NAME sweep.tiny COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sweep_test.sh tiny)
+add_test(NAME sweep.quick COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sweep_test.sh quick)
+set_tests_properties(sweep.tiny sweep.quick PROPERTIES RESOURCE_LOCK sweep TIMEOUT 600)

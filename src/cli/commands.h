@@ -25,5 +25,6 @@ struct Command {
 Command add_replay_command(CLI::App& app);
 Command add_params_command(CLI::App& app);
 Command add_train_command(CLI::App& app);
+Command add_sweep_command(CLI::App& app);
 
 }  // namespace chdqn::cli

@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
       add_replay_command(app),
       add_params_command(app),
       add_train_command(app),
+      add_sweep_command(app),
   };
 
   try {

@@ -1,0 +1,244 @@
+#include "config/sweep.h"
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <yaml-cpp/yaml.h>
+#include <nlohmann/json.hpp>
+
+#include "config/yaml_config.h"
+#include "config/yaml_tree.h"
+#include "core/errors.h"
+#include "core/files.h"
+#include "envs/registry.h"
+
+namespace chdqn {
+namespace fs = std::filesystem;
+
+bool SweepJob::done() const {
+  return std::all_of(runs.begin(), runs.end(),
+                     [](const SweepRun& r) { return r.status == "completed"; });
+}
+
+namespace {
+
+struct Override {
+  std::string key;
+  std::string value;  // YAML text of the value
+};
+
+std::string yaml_text(const YAML::Node& n) {
+  YAML::Emitter e;
+  e.SetMapFormat(YAML::Flow);
+  e.SetSeqFormat(YAML::Flow);
+  e << n;
+  return e.c_str();
+}
+
+std::string folder_safe(std::string s) {
+  for (char& c : s) {
+    if (c == '/' || c == ' ' || c == '[' || c == ']' || c == ',' || c == '{' || c == '}') c = '_';
+  }
+  return s;
+}
+
+// Reads a mapping of key.path: value into overrides.
+std::vector<Override> read_overrides(const YAML::Node& n, const std::string& where,
+                                     const std::string& file) {
+  std::vector<Override> out;
+  if (!n || n.IsNull()) return out;
+  if (!n.IsMap())
+    throw ConfigError(where, "expected a mapping of key.path: value", file, line_of(n));
+  for (const auto& kv : n) out.push_back({kv.first.as<std::string>(), yaml_text(kv.second)});
+  return out;
+}
+
+std::string run_status(const fs::path& dir) {
+  const fs::path summary = dir / "summary.json";
+  if (fs::exists(summary)) {
+    try {
+      const auto status = nlohmann::json::parse(read_file(summary)).value("status", "");
+      if (status == "interrupted") return "partial";
+      if (!status.empty()) return status;
+    } catch (const std::exception&) {
+      return "partial";
+    }
+  }
+  if (fs::exists(dir / "checkpoint.pt") || fs::exists(dir / "checkpoint.prev.pt")) return "partial";
+  if (fs::exists(dir / "curve.csv")) return "partial";
+  return "pending";
+}
+
+}  // namespace
+
+SweepPlan expand_sweep(const std::string& path, const SweepOptions& opt) {
+  if (!fs::exists(path)) throw ConfigError("", "no such file", path);
+  const YAML::Node root = parse_yaml(read_file(path), path);
+  if (!root.IsMap()) throw ConfigError("", "a sweep file is a mapping", path);
+  const std::vector<std::string> known = {"name",      "description",   "envs", "models", "seeds",
+                                          "overrides", "env_overrides", "grid", "quick"};
+  for (const auto& kv : root) {
+    const auto key = kv.first.as<std::string>();
+    if (std::find(known.begin(), known.end(), key) == known.end()) {
+      throw ConfigError(key, fmt::format("unknown key (known: {})", fmt::join(known, ", ")), path,
+                        line_of(kv.first));
+    }
+  }
+  const auto need_map = [&](const char* key) {
+    const YAML::Node n = root[key];
+    if (!n || !n.IsMap() || n.size() == 0) {
+      throw ConfigError(key, "needs a non-empty mapping", path, line_of(n));
+    }
+    return n;
+  };
+  SweepPlan plan;
+  plan.name = root["name"] ? root["name"].as<std::string>() : fs::path(path).stem().string();
+  if (opt.quick) plan.name += "-quick";
+  plan.root = (fs::path(opt.out) / plan.name).string();
+
+  std::vector<uint64_t> seeds = {0, 1, 2};
+  if (const YAML::Node s = root["seeds"]) {
+    seeds.clear();
+    if (s.IsScalar()) {
+      for (int i = 0; i < s.as<int>(); ++i) seeds.push_back(i);
+    } else if (s.IsSequence()) {
+      for (const auto& x : s) seeds.push_back(x.as<uint64_t>());
+    } else {
+      throw ConfigError("seeds", "a list of seeds or a count", path, line_of(s));
+    }
+  }
+  if (opt.seeds) {
+    if (*opt.seeds < 1) throw ConfigError("--seeds", "must be >= 1");
+    seeds.clear();
+    for (int i = 0; i < *opt.seeds; ++i) seeds.push_back(i);
+  }
+
+  const YAML::Node envs = need_map("envs");
+  const YAML::Node models = need_map("models");
+  const auto overrides = read_overrides(root["overrides"], "overrides", path);
+  const auto quick = read_overrides(root["quick"], "quick", path);
+  const YAML::Node env_overrides = root["env_overrides"];
+
+  // Grid axes: key.path -> list of values, crossed.
+  std::vector<std::vector<Override>> points = {{}};
+  if (const YAML::Node grid = root["grid"]; grid && !grid.IsNull()) {
+    if (!grid.IsMap())
+      throw ConfigError("grid", "expected key.path: [values]", path, line_of(grid));
+    for (const auto& axis : grid) {
+      const auto key = axis.first.as<std::string>();
+      if (!axis.second.IsSequence() || axis.second.size() == 0) {
+        throw ConfigError("grid." + key, "expected a non-empty list of values", path,
+                          line_of(axis.second));
+      }
+      std::vector<std::vector<Override>> next;
+      for (const auto& p : points) {
+        for (const auto& v : axis.second) {
+          auto q = p;
+          q.push_back({key, yaml_text(v)});
+          next.push_back(q);
+        }
+      }
+      points = next;
+    }
+  }
+
+  const auto selected = [](const std::vector<std::string>& filter, const std::string& label) {
+    return filter.empty() || std::find(filter.begin(), filter.end(), label) != filter.end();
+  };
+  for (const auto& f : opt.envs) {
+    if (!envs[f]) throw ConfigError("--envs", fmt::format("'{}' is not an env of {}", f, path));
+  }
+  for (const auto& f : opt.models) {
+    if (!models[f])
+      throw ConfigError("--models", fmt::format("'{}' is not a model of {}", f, path));
+  }
+
+  for (const auto& e : envs) {
+    const auto env_label = e.first.as<std::string>();
+    if (!selected(opt.envs, env_label)) continue;
+    const auto base_path = e.second.as<std::string>();
+    const auto env_specific =
+        env_overrides && env_overrides[env_label]
+            ? read_overrides(env_overrides[env_label], "env_overrides." + env_label, path)
+            : std::vector<Override>{};
+    for (const auto& m : models) {
+      const auto model_label = m.first.as<std::string>();
+      if (!selected(opt.models, model_label)) continue;
+      const auto model_overrides = read_overrides(m.second, "models." + model_label, path);
+      for (const auto& point : points) {
+        std::vector<std::string> sets;
+        sets.push_back("network.model=" + model_label);
+        for (const auto* group : {&overrides, &env_specific, &model_overrides, &point}) {
+          for (const auto& o : *group) sets.push_back(o.key + "=" + o.value);
+        }
+        if (opt.quick) {
+          for (const auto& o : quick) sets.push_back(o.key + "=" + o.value);
+        }
+        std::string variant;
+        for (const auto& o : point) {
+          variant += (variant.empty() ? "" : ",") + folder_safe(o.key + "=" + o.value);
+        }
+        // Quoted: unquoted {env} would be a YAML flow mapping.
+        sets.push_back(fmt::format("out_dir=\"{}\"", plan.root));
+        sets.push_back(fmt::format("run_name=\"{{env}}/{{model}}/{}seed{{seed}}\"",
+                                   variant.empty() ? "" : variant + "/"));
+        RunConfig base;
+        try {
+          base = load_run_config(base_path, sets);
+        } catch (const ConfigError& err) {
+          throw ConfigError(err.key(),
+                            fmt::format("{} (in sweep {}, env {}, model {})", err.problem(), path,
+                                        env_label, model_label),
+                            err.file(), err.line());
+        }
+        if (short_env_name(base.env) != env_label) {
+          // Folder names use the env's short name; keep the sweep's label consistent with it.
+          throw ConfigError(
+              "envs." + env_label,
+              fmt::format("label must be '{}' for {}", short_env_name(base.env), base.env), path);
+        }
+        const EnvSpec& spec = env_spec(base.env);
+        const int64_t est =
+            base.budget.steps > 0
+                ? (base.budget.episodes > 0
+                       ? std::min(base.budget.steps, base.budget.episodes * spec.max_episode_steps)
+                       : base.budget.steps)
+                : base.budget.episodes * spec.max_episode_steps;
+        const std::string id =
+            fmt::format("{}/{}{}", env_label, model_label, variant.empty() ? "" : "/" + variant);
+        const std::size_t pack = opt.pack > 0 ? static_cast<std::size_t>(opt.pack) : seeds.size();
+        for (std::size_t first = 0; first < seeds.size(); first += pack) {
+          SweepJob job;
+          job.id = seeds.size() > pack ? fmt::format("{}#{}", id, first / pack) : id;
+          job.env = env_label;
+          job.model = model_label;
+          job.variant = variant;
+          job.est_steps = est;
+          job.config_path = (fs::path(plan.root) / id / "job.yaml").string();
+          for (std::size_t i = first; i < std::min(seeds.size(), first + pack); ++i) {
+            RunConfig c = base;
+            c.seed = seeds[i];
+            const std::string dir = (fs::path(c.out_dir) / resolved_run_name(c)).string();
+            job.runs.push_back({c, dir, run_status(dir)});
+          }
+          plan.jobs.push_back(std::move(job));
+        }
+      }
+    }
+  }
+  if (plan.jobs.empty()) throw ConfigError("", "the sweep selects no runs", path);
+  return plan;
+}
+
+void write_job_configs(const SweepPlan& plan) {
+  for (const SweepJob& job : plan.jobs) {
+    fs::create_directories(fs::path(job.config_path).parent_path());
+    atomic_write(job.config_path, to_yaml(job.runs.front().config));
+  }
+}
+
+}  // namespace chdqn

@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# End-to-end tests of experiments/run_sweep.sh (run by ctest from the repository root):
+#   quick  - the README's smoke preset of the paper sweep: runs, figures, tables
+#   tiny   - resumability (a rerun does nothing) and a failing job (reported with its log,
+#            the others finish, exit status non-zero)
+set -uo pipefail
+cd "$(dirname "$0")/.."
+mode=${1:-quick}
+out=$(mktemp -d /tmp/chdqn-sweep-test.XXXXXX)
+trap 'rm -rf "$out"' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+
+if [ "$mode" = quick ]; then
+  experiments/run_sweep.sh --quick --out "$out" > "$out/log.txt" 2>&1 || { cat "$out/log.txt"; fail "quick sweep exited $?"; }
+  tail -n 5 "$out/log.txt"
+  for f in report.md table_cartpole.md table_mountaincar.tex table_acrobot.md curves_cartpole.png \
+           curves_mountaincar.pdf profile_acrobot.png table1.md table2.tex paper_comparison.md stats.json; do
+    [ -s "$out/paper-quick/report/$f" ] || fail "missing report file $f"
+  done
+  n=$(find "$out/paper-quick" -name summary.json | wc -l)
+  [ "$n" = 36 ] || fail "expected 36 finished runs, found $n"
+  grep -q "Acrobot: Ch-DQN N=8" "$out/paper-quick/report/paper_comparison.md" || fail "no claims table"
+  echo "quick sweep: ok ($n runs)"
+  exit 0
+fi
+
+# tiny: first a clean run, then a rerun that must find everything done.
+experiments/run_sweep.sh tests/data/sweeps/tiny.yaml --out "$out" --no-report > "$out/log1.txt" 2>&1 || { cat "$out/log1.txt"; fail "tiny sweep exited $?"; }
+grep -q "4 jobs\|2 jobs" "$out/log1.txt" || { cat "$out/log1.txt"; fail "unexpected plan"; }
+experiments/run_sweep.sh tests/data/sweeps/tiny.yaml --out "$out" --no-report > "$out/log2.txt" 2>&1 || fail "rerun exited $?"
+grep -q "2 already done, 0 to run" "$out/log2.txt" || { cat "$out/log2.txt"; fail "rerun did not skip completed runs"; }
+
+# A failing job: a corrupt checkpoint in one run folder of a fresh sweep.
+rm -rf "$out/tiny"
+mkdir -p "$out/tiny/cartpole/cheb4/seed1"
+echo "garbage" > "$out/tiny/cartpole/cheb4/seed1/checkpoint.pt"
+experiments/run_sweep.sh tests/data/sweeps/tiny.yaml --out "$out" > "$out/log3.txt" 2>&1
+rc=$?
+cat "$out/log3.txt" | tail -n 8
+[ "$rc" -ne 0 ] || fail "a failed job must make the sweep exit non-zero"
+grep -q "cartpole/cheb4 FAILED with exit 2: see $out/tiny/logs/cartpole_cheb4.log" "$out/log3.txt" || fail "failed job not reported with its log"
+grep -q "corrupt checkpoint" "$out/tiny/logs/cartpole_cheb4.log" || fail "the job log does not say why"
+[ -f "$out/tiny/cartpole/mlp/seed1/summary.json" ] || fail "the other job did not finish"
+grep -q "cheb4 seed 1: \*\*\(missing\|partial\)\*\*" "$out/tiny/report/table_cartpole.md" || fail "report does not list the failed runs"
+echo "tiny sweep: ok"
