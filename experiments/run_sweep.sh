@@ -44,8 +44,10 @@ done
 case "$jobs" in ''|*[!0-9]*|0) echo "run_sweep.sh: --jobs needs a positive integer" >&2; exit 2 ;; esac
 
 # 1. Dependencies and build (no-op when up to date).
+# CHDQN_BIN=/path/to/chdqn runs a fixed binary instead (e.g. a copy, so rebuilding build/
+# during a long sweep cannot change the code its remaining jobs run).
 scripts/setup.sh >/dev/null || { echo "run_sweep.sh: setup/build failed (run scripts/setup.sh)" >&2; exit 1; }
-chdqn=build/chdqn
+chdqn=${CHDQN_BIN:-build/chdqn}
 
 # 2. Plan: one line per job (chdqn sweep plan documents the columns).
 plan=$("$chdqn" sweep plan "$sweep" --out "$out" --write "${plan_args[@]}") || exit 2

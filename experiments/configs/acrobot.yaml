@@ -18,7 +18,7 @@ dqn:
   replay_capacity: 50000 # paper
   batch_size: 64         # paper
   target_update_every: 500  # paper
-  learning_rate: 5.0e-4  # tuned on the MLP
+  learning_rate: 5.0e-4  # tuned on the MLP: {2.5e-4, 5e-4, 1e-3} all about -89.6 over 3 seeds
   learning_starts: 1000
   train_every: 1         # Algorithm 1
   loss: mse              # paper

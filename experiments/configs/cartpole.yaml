@@ -19,7 +19,7 @@ dqn:
   replay_capacity: 50000 # paper
   batch_size: 64         # paper
   target_update_every: 500  # paper (C, env steps)
-  learning_rate: 5.0e-4  # tuned on the MLP: {2.5e-4, 5e-4, 1e-3}
+  learning_rate: 2.5e-4  # tuned on the MLP (6 seeds): 2.5e-4 -> 252 +- 38; 1e-3 -> 235 +- 115
   learning_starts: 1000  # fill 1,000 transitions before the first update (CleanRL's default)
   train_every: 1         # one gradient step per env step (Algorithm 1)
   loss: mse              # paper

@@ -18,14 +18,14 @@ dqn:
   replay_capacity: 50000 # paper
   batch_size: 64         # paper
   target_update_every: 500  # paper
-  learning_rate: 1.0e-3  # tuned on the MLP
+  learning_rate: 1.0e-3  # tuned on the MLP: {5e-4, 1e-3, 2e-3} similar; 1e-3 with the decay below
   learning_starts: 1000
   train_every: 1         # Algorithm 1
   loss: mse              # paper
 exploration:
   epsilon_start: 1.0
   epsilon_end: 0.05
-  decay_steps: 100000    # sparse reward: explore for the first 500 episodes' worth of steps
+  decay_steps: 200000    # sparse reward: 50k and 100k left 1 of 3 MLP seeds at -200; 200k none
 budget:
   episodes: 2000         # the paper's baseline needs > 1,600 episodes to solve
 evaluation:
