@@ -38,7 +38,8 @@ add_library(chdqn_core STATIC
   dqn/checkpoint.cpp
   dqn/run_files.cpp
   dqn/progress.cpp
-  dqn/train.cpp)
+  dqn/train.cpp
+  dqn/bench.cpp)
 target_include_directories(chdqn_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(chdqn_core
   PUBLIC chdqn_envs chdqn_version torch fmt::fmt spdlog::spdlog
@@ -60,7 +61,8 @@ add_executable(chdqn
   cli/cmd_replay.cpp
   cli/cmd_params.cpp
   cli/cmd_train.cpp
-  cli/cmd_sweep.cpp)
+  cli/cmd_sweep.cpp
+  cli/cmd_bench.cpp)
 target_link_libraries(chdqn PRIVATE chdqn_core chdqn_config chdqn_envs chdqn_version CLI11::CLI11
-                                    spdlog::spdlog chdqn_options)
+                                    spdlog::spdlog nlohmann_json::nlohmann_json chdqn_options)
 set_target_properties(chdqn PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

@@ -26,5 +26,6 @@ Command add_replay_command(CLI::App& app);
 Command add_params_command(CLI::App& app);
 Command add_train_command(CLI::App& app);
 Command add_sweep_command(CLI::App& app);
+Command add_bench_command(CLI::App& app);
 
 }  // namespace chdqn::cli

@@ -16,6 +16,11 @@
 namespace chdqn {
 namespace fs = std::filesystem;
 
+// The trainers of the registered environments are compiled here, once (bench.cpp uses them).
+template class Trainer<CartPole>;
+template class Trainer<MountainCar>;
+template class Trainer<Acrobot>;
+
 std::string to_string(RunStatus status) {
   switch (status) {
     case RunStatus::kCompleted:

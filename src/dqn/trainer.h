@@ -46,6 +46,7 @@
 #include "dqn/run_files.h"
 #include "dqn/train.h"
 #include "envs/env.h"
+#include "envs/registry.h"
 #include "nets/flat_parameters.h"
 #include "nets/q_network.h"
 
@@ -84,6 +85,9 @@ class Trainer {
   // One lockstep iteration (act, step, store, train, target update, episode ends).
   void iterate();
   bool any_active() const;
+  // One gradient step of every member: sample, targets, loss, backward, Adam (what
+  // `chdqn bench` times; the replay memory must not be empty).
+  void train_step();
 
  private:
   struct Member {
@@ -118,7 +122,6 @@ class Trainer {
   // phi <- phi_next for these members, also in phi_batch_ (what act() reads).
   void adopt_features(const std::vector<int64_t>& which);
   void act(std::vector<int64_t>& actions);
-  void train_step();
   void end_episode(Member& m);
   void evaluate(Member& m, int64_t k);
   void finish_member(Member& m, RunStatus status, const std::string& message);
@@ -151,5 +154,10 @@ class Trainer {
   Progress progress_;
   bool checkpoint_due_ = false;
 };
+
+// Compiled once in train.cpp; other translation units only need this header.
+extern template class Trainer<CartPole>;
+extern template class Trainer<MountainCar>;
+extern template class Trainer<Acrobot>;
 
 }  // namespace chdqn

@@ -1,0 +1,81 @@
+// chdqn bench [--only envs,updates,e2e,population] [--json FILE] [--quick]
+//
+// Prints the runtime (BLAS library actually loaded, threads), then one line per measurement:
+//   env_steps_per_s  ENV  -      K=1   VALUE     env steps/s, random actions, one core
+//   update_us        ENV  MODEL  K=1   VALUE     us per gradient update (batch 64)
+//   train_sps        ENV  MODEL  K=1   VALUE     end-to-end training env steps/s
+//   agent_updates_per_s ENV MODEL K=k  VALUE     population: member updates per second
+// docs/performance.md records the numbers with the machine they were measured on.
+#include <fstream>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "cli/commands.h"
+#include "core/runtime.h"
+#include "dqn/bench.h"
+
+namespace chdqn::cli {
+
+Command add_bench_command(CLI::App& app) {
+  auto* cmd =
+      app.add_subcommand("bench", "Speed: env steps/s, us per update, training SPS, populations");
+  struct Args {
+    std::string only;
+    std::string json;
+    bool quick = false;
+    int threads = 1;
+  };
+  auto a = std::make_shared<Args>();
+  cmd->add_option("--only", a->only, "comma-separated subset of envs,updates,e2e,population");
+  cmd->add_option("--json", a->json, "also write the results as JSON to this file");
+  cmd->add_flag("--quick", a->quick, "fewer repetitions (a smoke test, noisy numbers)");
+  cmd->add_option("--threads", a->threads, "LibTorch / OpenBLAS threads (default 1)");
+  return {cmd, [a]() {
+            BenchOptions o;
+            if (!a->only.empty()) {
+              const auto has = [&](const char* s) { return a->only.find(s) != std::string::npos; };
+              o.envs = has("envs");
+              o.updates = has("updates");
+              o.end_to_end = has("e2e");
+              o.population = has("population");
+            }
+            if (a->quick) {
+              o.env_steps = 200000;
+              o.update_reps = 100;
+              o.e2e_steps = 3000;
+              o.populations = {1, 8};
+            }
+            set_compute_threads(a->threads);
+            const RuntimeInfo rt = runtime_info();
+            fmt::print(
+                "blas {} ({}) blas_threads={} torch_threads={} interop_threads={} libtorch={}\n",
+                rt.blas_library, rt.blas_kind, rt.blas_threads, rt.torch_threads,
+                rt.torch_interop_threads, rt.torch_version);
+            nlohmann::json results = nlohmann::json::array();
+            run_benchmarks(o, [&](const BenchResult& r) {
+              fmt::print("{} {} {} K={} {:.1f}\n", r.metric, r.env, r.model, r.population, r.value);
+              std::fflush(stdout);
+              results.push_back({{"metric", r.metric},
+                                 {"env", r.env},
+                                 {"model", r.model},
+                                 {"population", r.population},
+                                 {"value", r.value}});
+            });
+            if (!a->json.empty()) {
+              std::ofstream out(a->json);
+              out << nlohmann::json{{"runtime",
+                                     {{"blas", rt.blas_library},
+                                      {"blas_kind", rt.blas_kind},
+                                      {"blas_threads", rt.blas_threads},
+                                      {"torch_threads", rt.torch_threads},
+                                      {"libtorch", rt.torch_version}}},
+                                    {"results", results}}
+                         .dump(1)
+                  << "\n";
+            }
+            return kExitOk;
+          }};
+}
+
+}  // namespace chdqn::cli

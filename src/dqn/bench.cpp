@@ -1,0 +1,127 @@
+#include "dqn/bench.h"
+
+#include <unistd.h>
+#include <chrono>
+
+#include <filesystem>
+
+#include <fmt/format.h>
+
+#include "dqn/trainer.h"
+#include "envs/registry.h"
+
+namespace chdqn {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+template <Environment E>
+double env_steps_per_s(int64_t steps) {
+  Rng reset(1, Stream::kEnvReset);
+  Rng actions(1, Stream::kExploration);
+  E env;
+  env.reset(reset);
+  double checksum = 0;
+  const auto t0 = Clock::now();
+  for (int64_t i = 0; i < steps; ++i) {
+    const auto r = env.step(static_cast<int>(actions.uniform_int(E::kSpec.num_actions)));
+    checksum += r.obs[0];
+    if (r.terminated || r.truncated) env.reset(reset);
+  }
+  const double s = seconds_since(t0);
+  if (checksum == 12345.678) fmt::print("");  // keep the loop
+  return static_cast<double>(steps) / s;
+}
+
+RunConfig bench_config(const std::string& env, const std::string& model,
+                       const std::filesystem::path& dir) {
+  RunConfig c = default_run_config(env);
+  c.out_dir = dir.string();
+  c.run_name = "{env}/{model}/seed{seed}";
+  c.network.model = model;
+  if (model != "mlp") {
+    c.network.basis = Basis::kChebyshev;
+    c.network.degree = std::stoi(model.substr(4));
+  }
+  c.evaluation = {.every_episodes = 0, .episodes = 0};
+  c.checkpoint.every_episodes = 0;
+  c.dqn.learning_rate = 2.5e-4;
+  c.exploration.decay_steps = 10000;
+  return c;
+}
+
+std::vector<MemberSpec> members_of(const RunConfig& c, int population) {
+  std::vector<MemberSpec> out;
+  for (int k = 0; k < population; ++k) {
+    RunConfig m = c;
+    m.seed = static_cast<uint64_t>(k);
+    out.push_back(MemberSpec{.config = m, .resolved_yaml = "", .fingerprint = ""});
+  }
+  return out;
+}
+
+// Microseconds per population gradient step (sample + target forward + forward + backward +
+// Adam), after filling the replay memory with `learning_starts` env steps.
+template <Environment E>
+double update_us(const RunConfig& c, int population, int reps) {
+  RunConfig cfg = c;
+  cfg.dqn.learning_starts = 1 << 30;  // iterate() only collects
+  cfg.budget.steps = 1 << 30;
+  Trainer<E> t(members_of(cfg, population), TrainOptions{.quiet = true});
+  for (int i = 0; i < 2000; ++i) t.iterate();
+  for (int i = 0; i < 50; ++i) t.train_step();  // warm up
+  const auto t0 = Clock::now();
+  for (int i = 0; i < reps; ++i) t.train_step();
+  return seconds_since(t0) / reps * 1e6;
+}
+
+}  // namespace
+
+void run_benchmarks(const BenchOptions& o, const std::function<void(const BenchResult&)>& report) {
+  const std::filesystem::path dir =
+      std::filesystem::path(o.scratch_dir) / fmt::format("chdqn-bench-{}", ::getpid());
+  if (o.envs) {
+    for (const auto id : kEnvIds) {
+      const double v =
+          visit_env(id, [&]<Environment E>() { return env_steps_per_s<E>(o.env_steps); });
+      report({"env_steps_per_s", std::string(id), "-", 1, v});
+    }
+  }
+  if (o.updates) {
+    for (const auto id : kEnvIds) {
+      for (const char* model : {"mlp", "cheb4", "cheb6", "cheb8"}) {
+        const RunConfig c = bench_config(std::string(id), model, dir);
+        const double us =
+            visit_env(id, [&]<Environment E>() { return update_us<E>(c, 1, o.update_reps); });
+        report({"update_us", std::string(id), model, 1, us});
+        std::filesystem::remove_all(dir);
+      }
+    }
+  }
+  if (o.end_to_end) {
+    for (const char* model : {"mlp", "cheb4"}) {
+      RunConfig c = bench_config("CartPole-v1", model, dir);
+      c.budget.steps = o.e2e_steps;
+      const TrainResult r = train({MemberSpec{.config = c, .resolved_yaml = "", .fingerprint = ""}},
+                                  TrainOptions{.overwrite = true, .quiet = true});
+      report({"train_sps", "CartPole-v1", model, 1, static_cast<double>(o.e2e_steps) / r.wall_s});
+      std::filesystem::remove_all(dir);
+    }
+  }
+  if (o.population) {
+    for (const int k : o.populations) {
+      const RunConfig c = bench_config("CartPole-v1", "cheb4", dir);
+      const int reps = std::max(50, o.update_reps / std::max(1, k / 4));
+      const double us = update_us<CartPole>(c, k, reps);
+      report({"agent_updates_per_s", "CartPole-v1", "cheb4", k, k / us * 1e6});
+      std::filesystem::remove_all(dir);
+    }
+  }
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace chdqn
