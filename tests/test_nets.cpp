@@ -10,6 +10,8 @@
 #include <torch/torch.h>
 #include <catch2/catch.hpp>
 
+#include "dqn/trainer.h"
+#include "envs/registry.h"
 #include "nets/features.h"
 #include "nets/param_table.h"
 #include "nets/q_network.h"
@@ -287,4 +289,46 @@ TEST_CASE("QNetwork: non-finite input is visible in the output", "[nets][qnetwor
   // NaN is not clamped away by the normaliser; +inf is (it is a legal, if extreme, value).
   CHECK_FALSE(torch::isfinite(cheb->forward(bad)[0]).all().item<bool>());
   CHECK_FALSE(torch::isfinite(mlp->forward(bad)).all().item<bool>());
+}
+
+TEST_CASE("controls: mlp_norm sees the normalised input, mlp_wide matches Ch-DQN's capacity",
+          "[nets][controls]") {
+  SECTION("mlp_norm: basis none + normalize_input") {
+    QNetworkOptions o = cartpole_options(Basis::kNone, 0);
+    o.normalize_input(true);
+    QNetwork q(o);
+    CHECK(q->uses_normalizer());
+    CHECK(q->feature_dim() == 4);
+    const auto x = torch::tensor({{2.4F, 6.0F, 0.0F, -3.5F}});
+    CHECK(torch::equal(q->features(x), torch::tensor({{1.0F, 1.0F, 0.0F, -1.0F}})));
+    CHECK(count_parameters(*q) == 4610);  // the same network as the MLP
+    QNetwork raw(cartpole_options(Basis::kNone, 0));
+    CHECK_FALSE(raw->uses_normalizer());
+    CHECK(torch::equal(raw->features(x), x));
+  }
+  SECTION("mlp_wide: the closest width, for every env and degree") {
+    for (const char* env : {"CartPole-v1", "MountainCar-v0", "Acrobot-v1"}) {
+      for (const int degree : {4, 6, 8}) {
+        CAPTURE(env, degree);
+        RunConfig c = default_run_config(env);
+        c.network.degree = degree;
+        RunConfig cheb = c;
+        cheb.network.basis = Basis::kChebyshev;
+        c.network.match_chebyshev_parameters = true;
+        const int w = matched_mlp_width(c, degree);
+        const int64_t target = count_network_parameters(cheb);
+        const int64_t ours = count_network_parameters(c);
+        RunConfig narrower = c;
+        narrower.network.match_chebyshev_parameters = false;
+        narrower.network.hidden = {w - 1, w - 1};
+        RunConfig wider = narrower;
+        wider.network.hidden = {w + 1, w + 1};
+        CHECK(std::abs(ours - target) <= std::abs(count_network_parameters(narrower) - target));
+        CHECK(std::abs(ours - target) <= std::abs(count_network_parameters(wider) - target));
+        CHECK(network_options(c, env_spec(env), 1).hidden() == std::vector<int64_t>{w, w});
+      }
+    }
+    RunConfig c = default_run_config("CartPole-v1");
+    CHECK(matched_mlp_width(c, 4) == 71);  // 4-71-71-2: 5,611 parameters vs Ch-DQN's 5,634
+  }
 }

@@ -30,7 +30,7 @@ network:
   hidden: [64, 64]
   activation: relu
   normalize_input: false
-  match_parameters_of_degree: -1
+  match_chebyshev_parameters: false
 normalizer:
   low: [-2.4, -3, -0.20943951023931953, -3.5]
   high: [2.4, 3, 0.20943951023931953, 3.5]

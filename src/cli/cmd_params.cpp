@@ -4,6 +4,8 @@
 #include <fmt/format.h>
 
 #include "cli/commands.h"
+#include "dqn/config.h"
+#include "dqn/train.h"
 #include "nets/param_table.h"
 
 namespace chdqn::cli {
@@ -33,6 +35,21 @@ Command add_params_command(CLI::App& app) {
                                             : "matches";
               fmt::print("| {} | {} | {} | {} | {} | {} |\n", r.env_id, r.model, r.architecture,
                          r.ours, r.paper ? fmt::format("{}", *r.paper) : "-", check);
+            }
+            // The capacity-matched control (network.match_chebyshev_parameters: mlp_wide).
+            fmt::print("\n| env | control | hidden width | parameters | Ch-DQN it matches |\n");
+            fmt::print("|---|---|---:|---:|---:|\n");
+            for (const auto& env : {"CartPole-v1", "MountainCar-v0", "Acrobot-v1"}) {
+              for (const int degree : {4, 6, 8}) {
+                RunConfig wide = default_run_config(env);
+                wide.network.degree = degree;
+                RunConfig cheb = wide;
+                cheb.network.basis = Basis::kChebyshev;
+                wide.network.match_chebyshev_parameters = true;
+                fmt::print("| {} | mlp_wide (N={}) | {} | {} | {} |\n", env, degree,
+                           matched_mlp_width(wide, degree), count_network_parameters(wide),
+                           count_network_parameters(cheb));
+              }
             }
             return kExitOk;
           }};

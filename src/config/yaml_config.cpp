@@ -170,7 +170,7 @@ RunConfig from_tree(const YAML::Node& root, const TreeSource& src) {
   net.get("hidden", c.network.hidden);
   net.get("activation", c.network.activation);
   net.get("normalize_input", c.network.normalize_input);
-  net.get("match_parameters_of_degree", c.network.match_parameters_of_degree);
+  net.get("match_chebyshev_parameters", c.network.match_chebyshev_parameters);
   net.done();
 
   Section norm = top.sub("normalizer");
@@ -285,7 +285,7 @@ YAML::Node tree(const RunConfig& c, bool for_fingerprint) {
   r["network"]["hidden"] = ints(c.network.hidden);
   r["network"]["activation"] = c.network.activation;
   r["network"]["normalize_input"] = c.network.normalize_input;
-  r["network"]["match_parameters_of_degree"] = c.network.match_parameters_of_degree;
+  r["network"]["match_chebyshev_parameters"] = c.network.match_chebyshev_parameters;
   r["normalizer"]["low"] = nums(c.normalizer.low);
   r["normalizer"]["high"] = nums(c.normalizer.high);
   r["dqn"]["gamma"] = num(c.dqn.gamma);

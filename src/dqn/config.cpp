@@ -129,11 +129,8 @@ void validate(const RunConfig& c) {
   require(n.activation == "relu", "network.activation", "only 'relu' is supported", n.activation);
   require(!(n.normalize_input && n.basis != Basis::kNone), "network.normalize_input",
           "only applies to basis none (chebyshev and fourier always normalise)", "true");
-  require(n.match_parameters_of_degree >= -1, "network.match_parameters_of_degree",
-          "must be -1 (off) or a degree >= 0", n.match_parameters_of_degree);
-  require(n.match_parameters_of_degree < 0 || n.basis == Basis::kNone,
-          "network.match_parameters_of_degree", "only applies to basis none",
-          n.match_parameters_of_degree);
+  require(!n.match_chebyshev_parameters || n.basis == Basis::kNone,
+          "network.match_chebyshev_parameters", "only applies to basis none", "true");
   require(!n.model.empty(), "network.model", "must not be empty", "''");
 
   const bool needs_bounds = n.basis != Basis::kNone || n.normalize_input;

@@ -12,14 +12,15 @@
 namespace chdqn {
 
 struct NetworkConfig {
-  std::string model = "mlp";            // label used in run names and reports (mlp, cheb4, ...)
-  Basis basis = Basis::kNone;           // none | chebyshev | fourier
-  int degree = 4;                       // N for chebyshev / fourier (features T0..TN)
-  std::vector<int> hidden = {64, 64};   // hidden layer widths (ReLU after each)
-  std::string activation = "relu";      // only relu (the paper's)
-  bool normalize_input = false;         // basis none: feed the normalised, clamped state
-  int match_parameters_of_degree = -1;  // >= 0: widen the MLP to the parameter count of the
-                                        //   Ch-DQN of this degree (the mlp_wide control)
+  std::string model = "mlp";                // label used in run names and reports (mlp, cheb4, ...)
+  Basis basis = Basis::kNone;               // none | chebyshev | fourier
+  int degree = 4;                           // N for chebyshev / fourier (features T0..TN)
+  std::vector<int> hidden = {64, 64};       // hidden layer widths (ReLU after each)
+  std::string activation = "relu";          // only relu (the paper's)
+  bool normalize_input = false;             // basis none: feed the normalised, clamped state
+  bool match_chebyshev_parameters = false;  // basis none: widen the hidden layers to the
+                                            //   parameter count of the Ch-DQN of `degree`
+                                            //   (the mlp_wide control)
 
   bool operator==(const NetworkConfig&) const = default;
 };

@@ -85,9 +85,8 @@ int matched_mlp_width(const RunConfig& config, int degree) {
 QNetworkOptions network_options(const RunConfig& c, const EnvSpec& spec, int64_t population) {
   QNetworkOptions o(spec.obs_dim, spec.num_actions);
   std::vector<int64_t> hidden(c.network.hidden.begin(), c.network.hidden.end());
-  if (c.network.match_parameters_of_degree >= 0) {
-    std::fill(hidden.begin(), hidden.end(),
-              matched_mlp_width(c, c.network.match_parameters_of_degree));
+  if (c.network.match_chebyshev_parameters) {
+    std::fill(hidden.begin(), hidden.end(), matched_mlp_width(c, c.network.degree));
   }
   o.hidden(hidden)
       .basis(c.network.basis)

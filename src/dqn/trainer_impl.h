@@ -176,8 +176,8 @@ void Trainer<Env>::act(std::vector<int64_t>& actions) {
 
 template <Environment Env>
 torch::Tensor Trainer<Env>::td_targets(const ReplayBatch& batch) {
-  torch::NoGradGuard no_grad;
-  const torch::Tensor next_max = std::get<0>(target_->head(batch.next_phi).max(2));  // [K, B]
+  torch::InferenceMode guard;  // no autograd bookkeeping at all for the target network
+  const torch::Tensor next_max = target_->head(batch.next_phi).amax(2);  // [K, B]
   // Algorithm 1: y = r if the episode terminated at j+1, else r + gamma max Q(s', a'; theta-).
   return torch::where(batch.terminated, batch.reward, batch.reward + config().dqn.gamma * next_max);
 }

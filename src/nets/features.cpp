@@ -26,7 +26,10 @@ torch::Tensor ChebyshevLayerImpl::forward(const torch::Tensor& x) {
   t.reserve(n + 1);
   t.push_back(torch::ones_like(x));
   if (n >= 1) t.push_back(x);
-  for (int64_t k = 2; k <= n; ++k) t.push_back(2 * x * t[k - 1] - t[k - 2]);
+  if (n >= 2) {
+    const torch::Tensor two_x = 2 * x;  // (2 x) T_n - T_{n-1}, evaluated left to right
+    for (int64_t k = 2; k <= n; ++k) t.push_back(two_x * t[k - 1] - t[k - 2]);
+  }
   // stack -> [..., D, N + 1]; flatten -> [..., D * (N + 1)] ordered T0(x1)..TN(x1), T0(x2)...
   return torch::stack(t, -1).flatten(-2);
 }
@@ -89,7 +92,14 @@ torch::Tensor InputNormalizerImpl::forward(const torch::Tensor& x) {
 }
 
 torch::Tensor InputNormalizerImpl::count_clamped(const torch::Tensor& x) {
-  return (affine(x).abs() > 1.0).sum(-1);
+  return forward_with_count(x).clamped;
+}
+
+InputNormalizerImpl::Normalized InputNormalizerImpl::forward_with_count(const torch::Tensor& x) {
+  const torch::Tensor raw = affine(x);
+  torch::Tensor z = torch::clamp(raw, -1.0, 1.0);
+  torch::Tensor clamped = raw.ne(z).sum(-1);  // NaN != NaN: counted
+  return {z, clamped};
 }
 
 }  // namespace chdqn

@@ -74,9 +74,15 @@ class InputNormalizerImpl : public torch::nn::Cloneable<InputNormalizerImpl> {
   void reset() override;
   // [..., D] -> [..., D] in [-1, 1]. NaN stays NaN (it is not clamped into range).
   torch::Tensor forward(const torch::Tensor& x);
-  // Number of entries of x whose normalised value lies outside [-1, 1], summed over the last
-  // dimension: [..., D] -> [...] (int64).
+  // Number of entries of x whose normalised value lies outside [-1, 1] (or is NaN), summed
+  // over the last dimension: [..., D] -> [...] (int64).
   torch::Tensor count_clamped(const torch::Tensor& x);
+  // forward(x) and count_clamped(x) in one pass.
+  struct Normalized {
+    torch::Tensor z;
+    torch::Tensor clamped;
+  };
+  Normalized forward_with_count(const torch::Tensor& x);
 
   InputNormalizerOptions options;
   torch::Tensor scale;   // buffer [D]: 2 / (high - low)

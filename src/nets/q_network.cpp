@@ -60,18 +60,22 @@ void QNetworkImpl::initialize(std::span<const uint64_t> member_seeds) {
   for (auto& layer : layers_) layer->initialize(gens);
 }
 
-torch::Tensor QNetworkImpl::features(const torch::Tensor& obs) {
-  torch::Tensor z = normalizer_.is_empty() ? obs : normalizer_->forward(obs);
+torch::Tensor QNetworkImpl::basis(const torch::Tensor& z) {
   if (!chebyshev_.is_empty()) return chebyshev_->forward(z);
   if (!fourier_.is_empty()) return fourier_->forward(z);
   return z;
 }
 
+torch::Tensor QNetworkImpl::features(const torch::Tensor& obs) {
+  return basis(normalizer_.is_empty() ? obs : normalizer_->forward(obs));
+}
+
 FeatureBatch QNetworkImpl::features_with_stats(const torch::Tensor& obs) {
-  torch::Tensor clamped = normalizer_.is_empty()
-                              ? torch::zeros(obs.sizes().slice(0, obs.dim() - 1), torch::kInt64)
-                              : normalizer_->count_clamped(obs);
-  return {features(obs), clamped};
+  if (normalizer_.is_empty()) {
+    return {basis(obs), torch::zeros(obs.sizes().slice(0, obs.dim() - 1), torch::kInt64)};
+  }
+  auto n = normalizer_->forward_with_count(obs);
+  return {basis(n.z), n.clamped};
 }
 
 torch::Tensor QNetworkImpl::head(const torch::Tensor& features) {

@@ -76,6 +76,8 @@ class QNetworkImpl : public torch::nn::Cloneable<QNetworkImpl> {
   QNetworkOptions options;
 
  private:
+  torch::Tensor basis(const torch::Tensor& z);  // the basis expansion of normalised input
+
   InputNormalizer normalizer_{nullptr};
   ChebyshevLayer chebyshev_{nullptr};
   FourierLayer fourier_{nullptr};
