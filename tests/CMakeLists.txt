@@ -44,3 +44,5 @@ add_test(NAME scripts COMMAND /usr/bin/python3 -m pytest -q ${CMAKE_SOURCE_DIR}/
 add_test(NAME sweep.tiny COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sweep_test.sh tiny)
 add_test(NAME sweep.quick COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sweep_test.sh quick)
 set_tests_properties(sweep.tiny sweep.quick PROPERTIES RESOURCE_LOCK sweep TIMEOUT 600)
+add_test(NAME slurm COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm_test.sh)
+set_tests_properties(slurm PROPERTIES RESOURCE_LOCK sweep TIMEOUT 900 SKIP_RETURN_CODE 77)

@@ -1,0 +1,13 @@
+# One longer CartPole run, for the Slurm preemption test (tests/slurm_test.sh).
+name: preempt
+envs:
+  cartpole: experiments/configs/cartpole.yaml
+models:
+  cheb4: {network.basis: chebyshev, network.degree: 4}
+seeds: [0]
+overrides:
+  budget.episodes: 0
+  budget.steps: 40000
+  checkpoint.every_episodes: 10
+  evaluation.every_episodes: 0
+  evaluation.episodes: 2

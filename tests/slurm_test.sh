@@ -1,0 +1,146 @@
+#!/usr/bin/env bash
+# The Slurm backend against a real single-node Slurm (Debian's slurm-wlm, munge), started here
+# without systemd and stopped by PID at the end:
+#   1. a tiny sweep (CartPole, 2 models x 2 seeds) through --backend slurm: every run completes
+#      and each curve.csv is identical to the local backend's;
+#   2. preemption: a running task gets SIGTERM (scancel -b --signal=TERM), checkpoints, ends;
+#      resubmitting resumes it and it finishes with the curve of an uninterrupted run.
+# Needs root (munged runs as user munge, /run/munge); exits 77 (ctest: skipped) otherwise.
+set -uo pipefail
+cd "$(dirname "$0")/.."
+repo=$(pwd)
+fail() { echo "FAIL: $*"; for f in "$work"/*.log; do echo "--- $f"; tail -n 20 "$f"; done; exit 1; }
+[ "$(id -u)" = 0 ] || { echo "SKIP: the Slurm test needs root"; exit 77; }
+for c in munged slurmctld slurmd sbatch squeue scancel sinfo; do
+  command -v "$c" >/dev/null || { echo "FAIL: $c not installed (scripts/setup.sh --slurm installs it)"; exit 1; }
+done
+
+work=$(mktemp -d /tmp/chdqn-slurm.XXXXXX)
+chmod 755 "$work"
+pids=()
+cleanup() {  # every daemon we started, by PID: slurmd and slurmctld, then munged
+  local p
+  for p in "${pids[@]:1}"; do kill "$p" 2>/dev/null; done
+  [ -f "$work/munge/munged.pid" ] && kill "$(cat "$work/munge/munged.pid")" 2>/dev/null
+  kill "${pids[0]}" 2>/dev/null
+  for p in "${pids[@]}"; do
+    for _ in $(seq 50); do kill -0 "$p" 2>/dev/null || break; sleep 0.1; done
+    kill -9 "$p" 2>/dev/null
+    wait "$p" 2>/dev/null
+  done
+  rm -rf "$work"
+}
+trap cleanup EXIT
+
+# munge: its own socket and key, as user munge.
+mkdir -p "$work/munge" /run/munge
+chown munge:munge "$work/munge" /run/munge
+[ -f /etc/munge/munge.key ] || mungekey --create >/dev/null 2>&1 || fail "no munge key"
+runuser -u munge -- munged -F --socket="$work/munge/munge.socket" --pid-file="$work/munge/munged.pid" \
+  --log-file="$work/munge/munged.log" --seed-file="$work/munge/munged.seed" > "$work/munged.log" 2>&1 &
+pids+=($!)
+for _ in $(seq 50); do [ -S "$work/munge/munge.socket" ] && break; sleep 0.1; done
+[ -S "$work/munge/munge.socket" ] || fail "munged did not start"
+
+# Slurm: one node with the hardware slurmd reports, plugins that need no cgroups or database.
+host=$(hostname -s)
+node=$(slurmd -C | head -n 1)
+mkdir -p "$work/state" "$work/spool"
+export SLURM_CONF="$work/slurm.conf"
+cat > "$SLURM_CONF" <<CONF
+ClusterName=chdqnci
+SlurmctldHost=$host
+SlurmUser=root
+SlurmdUser=root
+SlurmctldPort=16817
+SlurmdPort=16818
+AuthType=auth/munge
+AuthInfo=socket=$work/munge/munge.socket
+CredType=cred/munge
+StateSaveLocation=$work/state
+SlurmdSpoolDir=$work/spool
+SlurmctldPidFile=$work/slurmctld.pid
+SlurmdPidFile=$work/slurmd.pid
+SlurmctldLogFile=$work/slurmctld.log
+SlurmdLogFile=$work/slurmd.log
+ProctrackType=proctrack/pgid
+TaskPlugin=task/none
+JobAcctGatherType=jobacct_gather/none
+AccountingStorageType=accounting_storage/none
+SelectType=select/cons_tres
+SelectTypeParameters=CR_CPU
+SchedulerType=sched/backfill
+MailProg=/bin/true
+MinJobAge=5
+ReturnToService=2
+$node State=UNKNOWN
+PartitionName=ci Nodes=${node#NodeName=} Default=YES MaxTime=INFINITE State=UP
+CONF
+sed -i "s/^PartitionName=ci Nodes=\([^ ]*\).*/PartitionName=ci Nodes=\1 Default=YES MaxTime=INFINITE State=UP/" "$SLURM_CONF"
+nodename=$(printf '%s' "$node" | sed 's/^NodeName=\([^ ]*\).*/\1/')
+sed -i "s/^PartitionName=ci Nodes=[^ ]*/PartitionName=ci Nodes=$nodename/" "$SLURM_CONF"
+slurmctld -D -f "$SLURM_CONF" > "$work/slurmctld.out.log" 2>&1 &
+pids+=($!)
+slurmd -D -f "$SLURM_CONF" > "$work/slurmd.out.log" 2>&1 &
+pids+=($!)
+for _ in $(seq 100); do
+  sinfo -h -o '%T' 2>/dev/null | grep -q idle && break
+  sleep 0.2
+done
+sinfo -h -o '%T' | grep -q idle || fail "the Slurm node did not come up"
+echo "slurm: node $nodename idle"
+
+same_curves() {  # $1, $2: sweep roots; every run's curve.csv without wall_s must be equal
+  local n=0 f rel
+  while IFS= read -r f; do
+    rel=${f#"$1"/}
+    [ -f "$2/$rel" ] || fail "$2/$rel missing"
+    cmp -s <(sed 's/,[^,]*$//' "$f") <(sed 's/,[^,]*$//' "$2/$rel") || fail "$rel differs between $1 and $2"
+    n=$((n + 1))
+  done < <(find "$1" -name curve.csv | sort)
+  [ "$n" -gt 0 ] || fail "no curves under $1"
+  echo "  $n curves identical"
+}
+
+# 0. --dry-run prints the job script and submits nothing.
+experiments/run_sweep.sh tests/data/sweeps/tiny.yaml --out "$work/dry" --backend slurm --dry-run \
+  --partition ci --time 00:05:00 > "$work/dry.log" 2>&1 || fail "dry run"
+grep -q '^#SBATCH --array=0-1$' "$work/dry.log" || fail "dry run: no 2-task array"
+grep -q '^#SBATCH --signal=B:TERM@120$' "$work/dry.log" || fail "dry run: no signal"
+grep -q '^#SBATCH --requeue$' "$work/dry.log" || fail "dry run: no requeue"
+[ -z "$(squeue -h 2>/dev/null)" ] || fail "dry run submitted something"
+
+# 1. tiny sweep: local vs slurm.
+experiments/run_sweep.sh tests/data/sweeps/tiny.yaml --out "$work/local" --no-report > "$work/local_sweep.log" 2>&1 \
+  || fail "local tiny sweep"
+experiments/run_sweep.sh tests/data/sweeps/tiny.yaml --out "$work/slurm" --backend slurm --time 00:10:00 \
+  > "$work/slurm_sweep.log" 2>&1 || fail "slurm tiny sweep"
+grep -q "all 2 task(s) completed" "$work/slurm_sweep.log" || fail "slurm sweep did not complete"
+[ "$(find "$work/slurm/tiny" -name summary.json | xargs grep -l '"completed"' | wc -l)" = 4 ] || fail "not 4 completed runs"
+same_curves "$work/local/tiny" "$work/slurm/tiny"
+echo "slurm: tiny sweep ok"
+
+# 2. preemption.
+experiments/run_sweep.sh tests/data/sweeps/preempt.yaml --out "$work/plocal" --no-report > "$work/plocal.log" 2>&1 \
+  || fail "local preempt sweep"
+run="$work/pslurm/preempt/cartpole/cheb4/seed0"
+experiments/run_sweep.sh tests/data/sweeps/preempt.yaml --out "$work/pslurm" --backend slurm --no-wait \
+  > "$work/psubmit.log" 2>&1 || fail "submit"
+job=$(cat "$work/pslurm/preempt/slurm/last_job")
+for _ in $(seq 600); do [ -f "$run/checkpoint.pt" ] && break; sleep 0.1; done
+[ -f "$run/checkpoint.pt" ] || fail "the task never checkpointed"
+scancel -b --signal=TERM "$job" || fail "scancel"
+for _ in $(seq 300); do
+  squeue -h -j "$job" -o '%T' 2>/dev/null | grep -q -E 'RUNNING|PENDING|COMPLETING|CONFIGURING' || break
+  sleep 0.2
+done
+grep -q '"status": "interrupted"' "$run/summary.json" || fail "the task did not stop as interrupted"
+[ -f "$run/checkpoint.pt" ] || fail "no checkpoint after SIGTERM"
+grep -q "SIGTERM: checkpointing" "$work/pslurm/preempt/slurm/logs/${job}_0.out" || fail "the job script did not see SIGTERM"
+grep -q "chdqn exited 3" "$work/pslurm/preempt/slurm/logs/${job}_0.out" || fail "chdqn did not exit 3"
+echo "slurm: task interrupted at $(tail -n 1 "$run/curve.csv" | cut -d, -f1-2) (episode, step)"
+experiments/run_sweep.sh tests/data/sweeps/preempt.yaml --out "$work/pslurm" --backend slurm --no-report \
+  > "$work/presume.log" 2>&1 || fail "resubmission"
+grep -q '"status": "completed"' "$run/summary.json" || fail "the resumed run did not complete"
+same_curves "$work/plocal/preempt" "$work/pslurm/preempt"
+echo "slurm: preemption and resume ok"
