@@ -7,6 +7,7 @@
 #include <CLI/CLI.hpp>
 
 #include "cli/commands.h"
+#include "core/runtime.h"
 #include "core/version.h"
 
 #include <spdlog/sinks/stdout_color_sinks.h>
@@ -14,6 +15,7 @@
 
 int main(int argc, char** argv) {
   using namespace chdqn::cli;
+  chdqn::configure_allocator();
   CLI::App app{"chdqn: Chebyshev-DQN (Yazdannik et al.) and its baselines, in C++/LibTorch"};
   app.set_version_flag("--version", std::string(chdqn::build_info().version) + " (" +
                                         chdqn::build_info().git_commit + ")");

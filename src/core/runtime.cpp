@@ -2,6 +2,7 @@
 
 #include <dlfcn.h>
 #include <link.h>
+#include <malloc.h>
 
 #include <filesystem>
 
@@ -32,6 +33,12 @@ class FilteringWarningHandler : public c10::WarningHandler {
 };
 
 }  // namespace
+
+void configure_allocator() {
+  mallopt(M_MMAP_THRESHOLD, 256 << 20);  // serve tensors from the heap, not fresh mmaps
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);    // and do not hand the heap top back after each step
+  mallopt(M_TOP_PAD, 64 << 20);
+}
 
 void install_torch_warning_filter() {
   static FilteringWarningHandler handler;

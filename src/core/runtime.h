@@ -16,6 +16,12 @@ struct RuntimeInfo {
   std::string torch_version;
 };
 
+// Keeps freed memory in the process instead of returning it to the kernel: LibTorch allocates
+// and frees 100-300 KB tensors every step in population mode, which glibc's defaults serve by
+// mmap/munmap or by growing and trimming the heap - page faults and zeroing on every step
+// (5x slower populations, docs/performance.md). Call first thing in main().
+void configure_allocator();
+
 // Limits OpenBLAS (if loaded) and LibTorch to `threads` intra-op threads, one inter-op thread.
 void set_compute_threads(int threads);
 
