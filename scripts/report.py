@@ -110,6 +110,19 @@ def env_stats(models, rng):
 
 
 # ------------------------------------------------------------------------------------ figures
+def save_figure(fig, ax, stem):
+    """Grid, legend, layout; writes stem.png and stem.pdf; returns the paths."""
+    import matplotlib.pyplot as plt
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="best")
+    fig.tight_layout()
+    paths = [f"{stem}.{ext}" for ext in ("png", "pdf")]
+    for p in paths:
+        fig.savefig(p, dpi=130)
+    plt.close(fig)
+    return paths
+
+
 def plot_curves(env, models, window, out_dir, rng):
     import matplotlib
     matplotlib.use("Agg")
@@ -135,16 +148,7 @@ def plot_curves(env, models, window, out_dir, rng):
                  f"episodes", fontsize=9)
     ax.set_xlabel("episode")
     ax.set_ylabel("return (unshaped)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="best")
-    fig.tight_layout()
-    paths = []
-    for ext in ("png", "pdf"):
-        p = os.path.join(out_dir, f"curves_{env}.{ext}")
-        fig.savefig(p, dpi=130)
-        paths.append(p)
-    plt.close(fig)
-    return paths
+    return save_figure(fig, ax, os.path.join(out_dir, f"curves_{env}"))
 
 
 def plot_profiles(env, models, out_dir, rng):
@@ -173,16 +177,7 @@ def plot_profiles(env, models, out_dir, rng):
                  fontsize=9)
     ax.set_xlabel(r"final score $\tau$ (mean return, last 100 training episodes)")
     ax.set_ylabel(r"fraction of runs with score > $\tau$")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    paths = []
-    for ext in ("png", "pdf"):
-        p = os.path.join(out_dir, f"profile_{env}.{ext}")
-        fig.savefig(p, dpi=130)
-        paths.append(p)
-    plt.close(fig)
-    return paths
+    return save_figure(fig, ax, os.path.join(out_dir, f"profile_{env}"))
 
 
 # ------------------------------------------------------------------------------------- tables

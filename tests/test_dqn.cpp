@@ -351,3 +351,13 @@ TEST_CASE("it learns: Ch-DQN N=4 and the MLP reach a 20-episode average of 150 o
   CAPTURE(returns.size(), best);
   CHECK(best >= 150.0);
 }
+
+TEST_CASE("chdqn bench runs and reports the BLAS it loaded (not a timing test)",
+          "[dqn][cli][bench]") {
+  std::string out;
+  CHECK(test::run_cli("bench --quick --envs", &out) == 0);
+  CHECK_THAT(out, Catch::Contains("blas ") && Catch::Contains("torch_threads=1"));
+  for (const char* env : {"CartPole-v1", "MountainCar-v0", "Acrobot-v1"}) {
+    CHECK_THAT(out, Catch::Contains(std::string("env_steps_per_s ") + env + " - K=1 "));
+  }
+}

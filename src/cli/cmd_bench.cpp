@@ -1,4 +1,5 @@
-// chdqn bench [--only envs,updates,e2e,population] [--json FILE] [--quick]
+// chdqn bench [--envs] [--updates] [--e2e] [--population] [--json FILE] [--quick]
+//   (no selector: all four)
 //
 // Prints the runtime (BLAS library actually loaded, threads), then one line per measurement:
 //   env_steps_per_s  ENV  -      K=1   VALUE     env steps/s, random actions, one core
@@ -21,24 +22,26 @@ Command add_bench_command(CLI::App& app) {
   auto* cmd =
       app.add_subcommand("bench", "Speed: env steps/s, us per update, training SPS, populations");
   struct Args {
-    std::string only;
+    bool envs = false, updates = false, e2e = false, population = false;
     std::string json;
     bool quick = false;
     int threads = 1;
   };
   auto a = std::make_shared<Args>();
-  cmd->add_option("--only", a->only, "comma-separated subset of envs,updates,e2e,population");
+  cmd->add_flag("--envs", a->envs, "env steps/s per env (random actions)");
+  cmd->add_flag("--updates", a->updates, "us per gradient update, per env x model");
+  cmd->add_flag("--e2e", a->e2e, "end-to-end training SPS, CartPole mlp and cheb4");
+  cmd->add_flag("--population", a->population, "agent-updates/s for population sizes 1..32");
   cmd->add_option("--json", a->json, "also write the results as JSON to this file");
   cmd->add_flag("--quick", a->quick, "fewer repetitions (a smoke test, noisy numbers)");
   cmd->add_option("--threads", a->threads, "LibTorch / OpenBLAS threads (default 1)");
   return {cmd, [a]() {
             BenchOptions o;
-            if (!a->only.empty()) {
-              const auto has = [&](const char* s) { return a->only.find(s) != std::string::npos; };
-              o.envs = has("envs");
-              o.updates = has("updates");
-              o.end_to_end = has("e2e");
-              o.population = has("population");
+            if (a->envs || a->updates || a->e2e || a->population) {
+              o.envs = a->envs;
+              o.updates = a->updates;
+              o.end_to_end = a->e2e;
+              o.population = a->population;
             }
             if (a->quick) {
               o.env_steps = 200000;
