@@ -1,4 +1,4 @@
-// chdqn bench [--envs] [--updates] [--e2e] [--population] [--json FILE] [--quick]
+// chdqn bench [--envs] [--updates] [--e2e] [--population] [--levers] [--json FILE] [--quick]
 //   (no selector: all four)
 //
 // Prints the runtime (BLAS library actually loaded, threads), then one line per measurement:
@@ -6,6 +6,7 @@
 //   update_us        ENV  MODEL  K=1   VALUE     us per gradient update (batch 64)
 //   train_sps        ENV  MODEL  K=1   VALUE     end-to-end training env steps/s
 //   agent_updates_per_s ENV MODEL K=k  VALUE     population: member updates per second
+//   adam_us / features_us ENV VARIANT K=1 VALUE   one optimisation lever, with and without
 // docs/performance.md records the numbers with the machine they were measured on.
 #include <fstream>
 
@@ -22,7 +23,7 @@ Command add_bench_command(CLI::App& app) {
   auto* cmd =
       app.add_subcommand("bench", "Speed: env steps/s, us per update, training SPS, populations");
   struct Args {
-    bool envs = false, updates = false, e2e = false, population = false;
+    bool envs = false, updates = false, e2e = false, population = false, levers = false;
     std::string json;
     bool quick = false;
     int threads = 1;
@@ -32,16 +33,19 @@ Command add_bench_command(CLI::App& app) {
   cmd->add_flag("--updates", a->updates, "us per gradient update, per env x model");
   cmd->add_flag("--e2e", a->e2e, "end-to-end training SPS, CartPole mlp and cheb4");
   cmd->add_flag("--population", a->population, "agent-updates/s for population sizes 1..32");
+  cmd->add_flag("--levers", a->levers,
+                "Adam per tensor vs flat; features per minibatch vs per step");
   cmd->add_option("--json", a->json, "also write the results as JSON to this file");
   cmd->add_flag("--quick", a->quick, "fewer repetitions (a smoke test, noisy numbers)");
   cmd->add_option("--threads", a->threads, "LibTorch / OpenBLAS threads (default 1)");
   return {cmd, [a]() {
             BenchOptions o;
-            if (a->envs || a->updates || a->e2e || a->population) {
+            if (a->envs || a->updates || a->e2e || a->population || a->levers) {
               o.envs = a->envs;
               o.updates = a->updates;
               o.end_to_end = a->e2e;
               o.population = a->population;
+              o.levers = a->levers;
             }
             if (a->quick) {
               o.env_steps = 200000;

@@ -7,6 +7,9 @@
 
 #include <fmt/format.h>
 
+#include <torch/torch.h>
+
+#include "dqn/flat_adam.h"
 #include "dqn/trainer.h"
 #include "envs/registry.h"
 
@@ -79,6 +82,55 @@ double update_us(const RunConfig& c, int population, int reps) {
   return seconds_since(t0) / reps * 1e6;
 }
 
+template <class F>
+double time_us(int reps, F&& f) {
+  for (int i = 0; i < std::max(1, reps / 10); ++i) f();  // warm up
+  const auto t0 = Clock::now();
+  for (int i = 0; i < reps; ++i) f();
+  return seconds_since(t0) / reps * 1e6;
+}
+
+// One Adam step over the CartPole networks: torch::optim::Adam (a handful of ops per parameter
+// tensor) vs FlatAdam (the same arithmetic on one flat buffer).
+void adam_levers(const std::function<void(const BenchResult&)>& report, int reps) {
+  for (const char* model : {"mlp", "cheb4"}) {
+    QNetworkOptions o(4, 2);
+    if (std::string(model) == "cheb4") {
+      o.basis(Basis::kChebyshev).degree(4).low({-1, -1, -1, -1}).high({1, 1, 1, 1});
+    }
+    QNetwork a(o);
+    auto b = std::dynamic_pointer_cast<QNetworkImpl>(a->clone());
+    for (auto& p : b->parameters()) p.mutable_grad() = torch::randn_like(p);
+    torch::optim::Adam per_tensor(b->parameters(), torch::optim::AdamOptions(1e-4));
+    report({"adam_us", "CartPole-v1", std::string(model) + "/torch::optim::Adam", 1,
+            time_us(reps, [&] { per_tensor.step(); })});
+    FlatParameters flat(*a, 1, true);
+    flat.grad().normal_();
+    FlatAdam adam(flat, {.lr = 1e-4});
+    report({"adam_us", "CartPole-v1", std::string(model) + "/FlatAdam", 1,
+            time_us(reps, [&] { adam.step(); })});
+  }
+}
+
+// Chebyshev features (N = 4, with the clamp count): per minibatch (phi(s) and phi(s') of 64
+// sampled states, every gradient step) vs once per env step (one observation).
+void feature_levers(const std::function<void(const BenchResult&)>& report, int reps) {
+  QNetwork q(QNetworkOptions(4, 2)
+                 .basis(Basis::kChebyshev)
+                 .degree(4)
+                 .low({-2.4, -3, -0.21, -3.5})
+                 .high({2.4, 3, 0.21, 3.5}));
+  torch::InferenceMode guard;
+  const auto batch = torch::randn({1, 64, 4});
+  const auto one = torch::randn({1, 1, 4});
+  report({"features_us", "CartPole-v1", "cheb4/per_minibatch(2x64)", 1, time_us(reps, [&] {
+            q->features(batch);
+            q->features(batch);
+          })});
+  report({"features_us", "CartPole-v1", "cheb4/per_env_step(1)", 1,
+          time_us(reps, [&] { q->features_with_stats(one); })});
+}
+
 }  // namespace
 
 void run_benchmarks(const BenchOptions& o, const std::function<void(const BenchResult&)>& report) {
@@ -120,6 +172,10 @@ void run_benchmarks(const BenchOptions& o, const std::function<void(const BenchR
       report({"agent_updates_per_s", "CartPole-v1", "cheb4", k, k / us * 1e6});
       std::filesystem::remove_all(dir);
     }
+  }
+  if (o.levers) {
+    adam_levers(report, o.update_reps * 5);
+    feature_levers(report, o.update_reps * 5);
   }
   std::filesystem::remove_all(dir);
 }
