@@ -14,6 +14,9 @@
 # non-zero if any job failed. Output: <out>/<sweep>/<env>/<model>/seed<k>/ and
 # <out>/<sweep>/report/.
 set -uo pipefail
+# The whole script is one function, read completely before it runs, so editing this file
+# while a sweep is running cannot change what the running sweep does.
+main() {
 cd "$(dirname "$0")/.."
 
 sweep=experiments/sweeps/paper.yaml
@@ -76,39 +79,42 @@ start=$(date +%s)
 job_field() { printf '%s' "$1" | cut -f"$2"; }
 log_of() { printf '%s/logs/%s.log' "$root" "$(job_field "$1" 1 | tr '/#' '__')"; }
 
-# Work done so far, in env steps, over the runs still to do (from their curve.csv).
+# Progress in env steps over the runs still to do: "done projected", where projected is each
+# run's expected total - its budget in steps, or for an episode budget its steps so far scaled to
+# the budget (an estimate that firms up as runs go on), at most est_steps.
 progress_steps() {
-  local sum=0 line dir est steps
+  local done=0 proj=0 line dir est eps last steps ep p
   for line in "${todo[@]}"; do
     est=$(job_field "$line" 6)
+    eps=$(job_field "$line" 9); eps=${eps:-0}
     for dir in $(job_field "$line" 8 | tr ',' ' '); do
-      steps=0
-      if [ -f "$dir/summary.json" ] && grep -q '"status": "\(completed\|diverged\)"' "$dir/summary.json"; then
-        steps=$est
-      elif [ -f "$dir/curve.csv" ]; then
-        steps=$(tail -n 1 "$dir/curve.csv" | cut -d, -f2)
-        case "$steps" in ''|*[!0-9]*) steps=0 ;; esac
+      steps=0; ep=0
+      if [ -f "$dir/curve.csv" ]; then
+        last=$(tail -n 1 "$dir/curve.csv")
+        ep=${last%%,*}; steps=$(printf '%s' "$last" | cut -d, -f2)
+        case "$steps$ep" in *[!0-9]*|'') steps=0; ep=0 ;; esac
       fi
-      [ "$steps" -gt "$est" ] && steps=$est
-      sum=$((sum + steps))
+      p=$est
+      if [ -f "$dir/summary.json" ] && grep -q '"status": "\(completed\|diverged\)"' "$dir/summary.json"; then
+        p=$steps
+      elif [ "$eps" -gt 0 ] && [ "$ep" -gt 0 ]; then
+        p=$(( steps * eps / ep )); [ "$p" -gt "$est" ] && p=$est
+      fi
+      [ "$p" -lt "$steps" ] && p=$steps
+      done=$((done + steps)); proj=$((proj + p))
     done
   done
-  echo "$sum"
+  echo "$done $proj"
 }
-work_total=0
-for line in "${todo[@]}"; do
-  n=$(job_field "$line" 5 | tr ',' '\n' | wc -l)
-  work_total=$((work_total + n * $(job_field "$line" 6)))
-done
-work_start=$(progress_steps)
+read -r work_start _ < <(progress_steps)
 
 show_progress() {
-  local now elapsed work eta="?"
+  local now elapsed work proj eta="?"
   now=$(date +%s); elapsed=$((now - start))
-  work=$(progress_steps)
+  read -r work proj < <(progress_steps)
   if [ "$work" -gt "$work_start" ] && [ "$elapsed" -gt 0 ]; then
-    eta=$(( (work_total - work) * elapsed / (work - work_start) ))
-    eta="$((eta / 60))m$((eta % 60))s (upper bound)"
+    eta=$(( (proj - work) * elapsed / (work - work_start) ))
+    eta="~$((eta / 60))m$((eta % 60))s"
   fi
   printf '[%s] jobs: %d done, %d running, %d failed, %d total | elapsed %dm%02ds | ETA %s\n' \
     "$(date +%H:%M:%S)" "$done_count" "${#pid_job[@]}" "${#failed[@]}" "$total" \
@@ -173,3 +179,5 @@ if [ ${#failed[@]} -gt 0 ]; then
   exit 1
 fi
 exit $status
+}
+main "$@"

@@ -13,6 +13,7 @@
 # seconds before its time limit or on preemption (--signal=B:TERM@grace), checkpoints and exits;
 # with --requeue a preempted task restarts and resumes by itself.
 set -uo pipefail
+main() {  # read completely before it runs: editing the file cannot change a running sweep
 cd "$(dirname "$0")/.."
 repo=$(pwd)
 
@@ -172,3 +173,5 @@ if [ "$bad" -gt 0 ]; then
 fi
 echo "sweep $name: all $n task(s) completed"
 exit $status
+}
+main "$@"

@@ -5,7 +5,7 @@
 // them; with --write also writes each job's resolved config. experiments/run_sweep.sh runs
 // the jobs; this command only plans. TSV: a line "# sweep NAME ROOT", a header, then one job
 // per line with the columns
-//   job  status  env  model  seeds  est_steps  config  run_dirs
+//   job  status  env  model  seeds  est_steps  config  run_dirs  budget_episodes
 // status: done (every run completed or diverged), partial (some progress), pending.
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -66,7 +66,7 @@ int run_plan(SweepArgs a) {
   }
   if (a.format == "tsv") {
     fmt::print("# sweep {} {}\n", plan.name, plan.root);
-    fmt::print("job\tstatus\tenv\tmodel\tseeds\test_steps\tconfig\trun_dirs\n");
+    fmt::print("job\tstatus\tenv\tmodel\tseeds\test_steps\tconfig\trun_dirs\tbudget_episodes\n");
   } else {
     fmt::print("sweep {}: {} jobs -> {}\n", plan.name, plan.jobs.size(), plan.root);
   }
@@ -78,8 +78,9 @@ int run_plan(SweepArgs a) {
       dirs.push_back(r.run_dir);
     }
     if (a.format == "tsv") {
-      fmt::print("{}\t{}\t{}\t{}\t{}\t{}\t{}\t{}\n", job.id, job_status(job), job.env, job.model,
-                 fmt::join(seeds, ","), job.est_steps, job.config_path, fmt::join(dirs, ","));
+      fmt::print("{}\t{}\t{}\t{}\t{}\t{}\t{}\t{}\t{}\n", job.id, job_status(job), job.env,
+                 job.model, fmt::join(seeds, ","), job.est_steps, job.config_path,
+                 fmt::join(dirs, ","), job.budget_episodes);
     } else {
       fmt::print("  {:<32} {:<8} seeds {:<12} <= {} steps/run\n", job.id, job_status(job),
                  fmt::format("{}", fmt::join(seeds, ",")), job.est_steps);

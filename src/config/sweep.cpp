@@ -218,6 +218,7 @@ SweepPlan expand_sweep(const std::string& path, const SweepOptions& opt) {
           job.model = model_label;
           job.variant = variant;
           job.est_steps = est;
+          job.budget_episodes = base.budget.episodes;
           job.config_path = (fs::path(plan.root) / id / "job.yaml").string();
           for (std::size_t i = first; i < std::min(seeds.size(), first + pack); ++i) {
             RunConfig c = base;

@@ -35,9 +35,10 @@ struct SweepJob {
   std::string model;    // model label
   std::string variant;  // grid point ("" without grid axes)
   std::vector<SweepRun> runs;
-  std::string config_path;  // where write_job_configs puts its config
-  int64_t est_steps = 0;    // upper bound of env steps per run (for ETA and load balancing)
-  bool done() const;        // every run completed
+  std::string config_path;      // where write_job_configs puts its config
+  int64_t est_steps = 0;        // upper bound of env steps per run (for ETA and load balancing)
+  int64_t budget_episodes = 0;  // the runs' episode budget (0: a step budget only)
+  bool done() const;            // every run completed
 };
 
 struct SweepPlan {
