@@ -12,6 +12,7 @@ Writes to <sweep>/report/ (or --out):
   table_<env>.md/.tex      per model: final score mean +- std over seeds (the paper's
                            statistic), IQM [95% CI], greedy evaluation, episodes to the solve
                            threshold, P(model > mlp) [95% CI], wall time
+  pairwise_<env>.md/.tex   P(row model > column model) [95% CI] for every pair
   table1.md/.tex           hyperparameters actually used (from the resolved configs)
   table2.md/.tex           parameter counts, ours beside the paper's
   paper_comparison.md      the paper's numbers beside ours, and a verdict per claim
@@ -230,6 +231,31 @@ def env_table(env, models, st, out_dir):
     return md
 
 
+def pairwise_table(env, models, out_dir, rng):
+    """P(row > column) over final scores, 95% bootstrap CI, for every pair of models."""
+    order = model_order(models)
+    scores = {m: np.array([r.final_score for r in completed(models[m])], float) for m in order}
+    header = ["P(row > column)"] + order
+    rows, data = [], {}
+    for x in order:
+        row = [x]
+        for y in order:
+            if x == y or not len(scores[x]) or not len(scores[y]):
+                row.append("-")
+                continue
+            p, ci = stats.prob_improvement([scores[x]], [scores[y]], rng)
+            data[f"{x}>{y}"] = {"p": p, "ci": ci, "verdict": stats.verdict(p, ci)}
+            mark = {"better": " ▲", "worse": " ▼"}.get(stats.verdict(p, ci), "")
+            row.append(f"{p:.2f} {fmt_ci(ci, 2)}{mark}")
+        rows.append(row)
+    n = sorted({len(v) for v in scores.values()})
+    md = write_table(os.path.join(out_dir, f"pairwise_{env}"), header, rows,
+                     f"{ENV_TITLES.get(env, env)}: probability of improvement over final scores "
+                     f"({'-'.join(str(k) for k in (n[0], n[-1])) if len(n) > 1 else n[0]} runs "
+                     f"per model); ▲ / ▼: the 95% CI lies above / below 0.5")
+    return md, data
+
+
 def table1(groups, out_dir):
     """Hyperparameters actually used, per env, from the resolved configs."""
     keys = [
@@ -380,6 +406,7 @@ def make_report(root, out_dir=None, window=20, paper_path=None):
     groups = cr.group(runs)
     paper = cr.read_yaml_file(paper_path) if paper_path and os.path.exists(paper_path) else {}
     rng = np.random.default_rng(0)
+    pairs = {}
     st, parts = {}, [f"# Report: {os.path.basename(os.path.normpath(root))}", "",
                      f"Runs: {len(runs)} planned or found; "
                      f"{sum(r.status == 'completed' for r in runs)} completed, "
@@ -392,8 +419,10 @@ def make_report(root, out_dir=None, window=20, paper_path=None):
         st[env] = env_stats(models, rng)
         plot_curves(env, models, window, out_dir, rng)
         plot_profiles(env, models, out_dir, rng)
+        pair_md, pairs[env] = pairwise_table(env, models, out_dir, rng)
         parts += [f"## {ENV_TITLES.get(env, env)}", "", f"![curves](curves_{env}.png)", "",
-                  env_table(env, models, st[env], out_dir), "", f"![profile](profile_{env}.png)", ""]
+                  env_table(env, models, st[env], out_dir), "", pair_md, "",
+                  f"![profile](profile_{env}.png)", ""]
     parts += ["## Hyperparameters", "", table1(groups, out_dir), ""]
     parts += ["## Parameters", "", table2(groups, paper, out_dir), ""]
     verdicts = {}
@@ -412,7 +441,8 @@ def make_report(root, out_dir=None, window=20, paper_path=None):
             return [clean(v) for v in o]
         return o
     with open(os.path.join(out_dir, "stats.json"), "w", encoding="utf-8") as f:
-        json.dump(clean({"cells": st, "claims": verdicts}), f, indent=1, sort_keys=True)
+        json.dump(clean({"cells": st, "pairwise": pairs, "claims": verdicts}), f, indent=1,
+                  sort_keys=True)
     return out_dir
 
 

@@ -190,6 +190,9 @@ def test_report_end_to_end(sweep):
     assert cheb4["p_vs_baseline"] == 1.0          # both completed cheb4 runs beat every mlp run
     assert s["claims"]["cartpole_n4_beats_mlp"]["verdict"] == "reproduced"
     assert s["claims"]["mountaincar_cheb4_beats_mlp"]["verdict"] == "not run"
+    pw = open(os.path.join(out, "pairwise_cartpole.md")).read()
+    assert "| cheb4 | 1.00 [1.00, 1.00] ▲ | - |" in pw
+    assert s["pairwise"]["cartpole"]["mlp>cheb4"]["verdict"] == "worse"
     tex = open(os.path.join(out, "table_cartpole.tex")).read()
     assert "\\toprule" in tex and "\\bottomrule" in tex
     t1 = open(os.path.join(out, "table1.md")).read()
