@@ -70,7 +70,7 @@ def episodes_to_solve(run):
 
 
 # --------------------------------------------------------------------------------- statistics
-def cell_stats(runs, rng, baseline_scores=None):
+def cell_stats(runs, key, baseline_scores=None):
     done = completed(runs)
     scores = np.array([r.final_score for r in done], dtype=float)
     evals = np.array([r.final_eval for r in done], dtype=float)
@@ -84,9 +84,9 @@ def cell_stats(runs, rng, baseline_scores=None):
         "scores": scores.tolist(),
         "mean": float(np.mean(scores)) if len(scores) else math.nan,
         "std": float(np.std(scores, ddof=1)) if len(scores) > 1 else math.nan,
-        "mean_ci": stats.bootstrap_ci(scores, np.mean, rng),
+        "mean_ci": stats.bootstrap_ci(scores, np.mean, stats.rng_for(*key, "mean")),
         "iqm": stats.iqm(scores) if len(scores) else math.nan,
-        "iqm_ci": stats.stratified_bootstrap_ci([scores], stats.iqm, rng),
+        "iqm_ci": stats.stratified_bootstrap_ci([scores], stats.iqm, stats.rng_for(*key, "iqm")),
         "eval_mean": float(np.mean(evals)) if len(evals) else math.nan,
         "eval_std": float(np.std(evals, ddof=1)) if len(evals) > 1 else math.nan,
         "solved": len(solved_eps),
@@ -96,17 +96,18 @@ def cell_stats(runs, rng, baseline_scores=None):
         "parameters": int(done[0].summary.get("parameters")) if done and done[0].summary.get("parameters") else None,
     }
     if baseline_scores is not None and len(scores) and len(baseline_scores):
-        p, ci = stats.prob_improvement([scores], [baseline_scores], rng)
+        p, ci = stats.prob_improvement([scores], [baseline_scores],
+                                       stats.rng_for(key[0], key[1], BASELINE))
         out["p_vs_baseline"] = p
         out["p_vs_baseline_ci"] = ci
         out["verdict_vs_baseline"] = stats.verdict(p, ci)
     return out
 
 
-def env_stats(models, rng):
+def env_stats(env, models):
     base = models.get(BASELINE)
     base_scores = np.array([r.final_score for r in completed(base)], float) if base else None
-    return {m: cell_stats(runs, rng, None if m == BASELINE else base_scores)
+    return {m: cell_stats(runs, (env, m), None if m == BASELINE else base_scores)
             for m, runs in models.items()}
 
 
@@ -124,7 +125,7 @@ def save_figure(fig, ax, stem):
     return paths
 
 
-def plot_curves(env, models, window, out_dir, rng):
+def plot_curves(env, models, window, out_dir):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -137,7 +138,7 @@ def plot_curves(env, models, window, out_dir, rng):
             continue
         n = min(len(r.returns) for r in runs)
         curves = np.stack([stats.moving_average(r.returns[:n], window) for r in runs])
-        mean, lo, hi = stats.curve_band(curves, rng)
+        mean, lo, hi = stats.curve_band(curves, stats.rng_for(env, model, "curve"))
         x = np.arange(1, n + 1)
         line, = ax.plot(x, mean, label=f"{model} (n={len(runs)})", lw=1.6)
         ax.fill_between(x, lo, hi, color=line.get_color(), alpha=0.2, lw=0)
@@ -152,7 +153,7 @@ def plot_curves(env, models, window, out_dir, rng):
     return save_figure(fig, ax, os.path.join(out_dir, f"curves_{env}"))
 
 
-def plot_profiles(env, models, out_dir, rng):
+def plot_profiles(env, models, out_dir):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -169,7 +170,7 @@ def plot_profiles(env, models, out_dir, rng):
         scores = [r.final_score for r in completed(models[model])]
         if not scores:
             continue
-        frac, blo, bhi = stats.performance_profile(scores, taus, rng)
+        frac, blo, bhi = stats.performance_profile(scores, taus, stats.rng_for(env, model, "profile"))
         line, = ax.plot(taus, frac, label=f"{model} (n={len(scores)})", lw=1.6)
         ax.fill_between(taus, blo, bhi, color=line.get_color(), alpha=0.15, lw=0)
         counts.append(len(scores))
@@ -231,7 +232,7 @@ def env_table(env, models, st, out_dir):
     return md
 
 
-def pairwise_table(env, models, out_dir, rng):
+def pairwise_table(env, models, out_dir):
     """P(row > column) over final scores, 95% bootstrap CI, for every pair of models."""
     order = model_order(models)
     scores = {m: np.array([r.final_score for r in completed(models[m])], float) for m in order}
@@ -243,7 +244,7 @@ def pairwise_table(env, models, out_dir, rng):
             if x == y or not len(scores[x]) or not len(scores[y]):
                 row.append("-")
                 continue
-            p, ci = stats.prob_improvement([scores[x]], [scores[y]], rng)
+            p, ci = stats.prob_improvement([scores[x]], [scores[y]], stats.rng_for(env, x, y))
             data[f"{x}>{y}"] = {"p": p, "ci": ci, "verdict": stats.verdict(p, ci)}
             mark = {"better": " ▲", "worse": " ▼"}.get(stats.verdict(p, ci), "")
             row.append(f"{p:.2f} {fmt_ci(ci, 2)}{mark}")
@@ -321,8 +322,9 @@ def table2(groups, paper, out_dir):
 
 
 # ------------------------------------------------------------------------- paper comparison
-def judge_claim(claim, groups, st, rng):
+def judge_claim(claim, groups, st):
     env, kind, x, y = claim["env"], claim["kind"], claim["x"], claim["y"]
+    rng = stats.rng_for(env, x, y, kind)
     if env not in groups or x not in groups[env] or y not in groups[env]:
         return {"verdict": "not run", "measured": "-"}
     xs = np.array([r.final_score for r in completed(groups[env][x])], float)
@@ -330,7 +332,7 @@ def judge_claim(claim, groups, st, rng):
     if len(xs) == 0 or len(ys) == 0:
         return {"verdict": "no data", "measured": "-"}
     if kind == "greater":
-        p, ci = stats.prob_improvement([xs], [ys], rng)
+        p, ci = stats.prob_improvement([xs], [ys], stats.rng_for(env, x, y))
         v = stats.verdict(p, ci)
         verdict = {"better": "reproduced", "worse": "contradicted", "inconclusive": "inconclusive"}[v] if v != "n/a" else "n/a"
         measured = (f"{x} {fmt(np.mean(xs))} vs {y} {fmt(np.mean(ys))}; P({x} > {y}) = {p:.2f} "
@@ -366,7 +368,7 @@ def judge_claim(claim, groups, st, rng):
     return {"verdict": "unknown claim kind", "measured": "-"}
 
 
-def paper_comparison(groups, st, paper, out_dir, rng):
+def paper_comparison(groups, st, paper, out_dir):
     lines = ["# The paper's numbers beside ours", ""]
     header = ["env", "model", "paper final score", "ours: mean ± std (n)", "ours: IQM [95% CI]"]
     rows = []
@@ -387,7 +389,7 @@ def paper_comparison(groups, st, paper, out_dir, rng):
               "| claim (paper) | measured here | verdict |", "|---|---|---|"]
     verdicts = {}
     for cid, claim in paper.get("claims", {}).items():
-        j = judge_claim(claim, groups, st, rng)
+        j = judge_claim(claim, groups, st)
         verdicts[cid] = {"text": claim["text"], **{k: v for k, v in j.items() if k in ("verdict", "measured")}}
         lines.append(f"| {claim['text']} | {j['measured']} | **{j['verdict']}** |")
     text = "\n".join(lines) + "\n"
@@ -405,7 +407,6 @@ def make_report(root, out_dir=None, window=20, paper_path=None):
         raise SystemExit(f"report.py: no run folders under {root}")
     groups = cr.group(runs)
     paper = cr.read_yaml_file(paper_path) if paper_path and os.path.exists(paper_path) else {}
-    rng = np.random.default_rng(0)
     pairs = {}
     st, parts = {}, [f"# Report: {os.path.basename(os.path.normpath(root))}", "",
                      f"Runs: {len(runs)} planned or found; "
@@ -416,10 +417,10 @@ def make_report(root, out_dir=None, window=20, paper_path=None):
     envs = [e for e in ENV_TITLES if e in groups] + [e for e in groups if e not in ENV_TITLES]
     for env in envs:
         models = groups[env]
-        st[env] = env_stats(models, rng)
-        plot_curves(env, models, window, out_dir, rng)
-        plot_profiles(env, models, out_dir, rng)
-        pair_md, pairs[env] = pairwise_table(env, models, out_dir, rng)
+        st[env] = env_stats(env, models)
+        plot_curves(env, models, window, out_dir)
+        plot_profiles(env, models, out_dir)
+        pair_md, pairs[env] = pairwise_table(env, models, out_dir)
         parts += [f"## {ENV_TITLES.get(env, env)}", "", f"![curves](curves_{env}.png)", "",
                   env_table(env, models, st[env], out_dir), "", pair_md, "",
                   f"![profile](profile_{env}.png)", ""]
@@ -427,7 +428,7 @@ def make_report(root, out_dir=None, window=20, paper_path=None):
     parts += ["## Parameters", "", table2(groups, paper, out_dir), ""]
     verdicts = {}
     if paper:
-        text, verdicts = paper_comparison(groups, st, paper, out_dir, rng)
+        text, verdicts = paper_comparison(groups, st, paper, out_dir)
         parts += [text]
     with open(os.path.join(out_dir, "report.md"), "w", encoding="utf-8") as f:
         f.write("\n".join(parts) + "\n")

@@ -9,14 +9,22 @@
   "X beats Y" is claimed when the whole 95% CI of P(X > Y) lies above 0.5;
 * performance profiles: the fraction of runs scoring above tau, for a grid of tau.
 
-Every function takes a numpy Generator so results are reproducible (the report uses seed 0).
+Every function takes a numpy Generator; the report seeds one per estimate (`rng_for`), so a
+regenerated report gives the same numbers.
 """
 
 import math
+import zlib
 
 import numpy as np
 
 N_BOOT = 2000
+
+
+def rng_for(*keys):
+    """A generator seeded by what is being estimated (e.g. env, model X, model Y), so every
+    number in a report is the same however many other numbers the report computes first."""
+    return np.random.default_rng(zlib.crc32("|".join(str(k) for k in keys).encode()))
 
 
 def trim_mean(x, proportion=0.25):
