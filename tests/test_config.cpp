@@ -93,3 +93,18 @@ TEST_CASE("defaults, overrides and the fingerprint", "[config]") {
   CHECK(fingerprint(other) != fingerprint(c));
   CHECK_THROWS_AS(parse_run_config("env: [", "inline"), ConfigError);
 }
+
+TEST_CASE("the paper's model names set the network", "[config]") {
+  NetworkConfig n;
+  set_paper_model(n, "cheb6");
+  CHECK(n.model == "cheb6");
+  CHECK(n.basis == Basis::kChebyshev);
+  CHECK(n.degree == 6);
+  set_paper_model(n, "mlp");
+  CHECK(n.basis == Basis::kNone);
+  for (const char* bad : {"cheb", "chebx", "cheb-1", "fourier4", "MLP"}) {
+    CAPTURE(bad);
+    CHECK_THROWS_WITH(set_paper_model(n, bad), Catch::Contains("network.model") &&
+                                                   Catch::Contains(std::string("'") + bad + "'"));
+  }
+}

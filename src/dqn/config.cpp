@@ -25,6 +25,22 @@ std::string to_string(ShapingKind kind) {
   return "?";
 }
 
+void set_paper_model(NetworkConfig& network, const std::string& model) {
+  network.model = model;
+  if (model == "mlp") {
+    network.basis = Basis::kNone;
+    return;
+  }
+  const std::string digits = model.starts_with("cheb") ? model.substr(4) : "";
+  if (digits.empty() || digits.size() > 2 ||
+      digits.find_first_not_of("0123456789") != std::string::npos) {
+    throw ConfigError("network.model",
+                      fmt::format("unknown model '{}' (use mlp or cheb<N>, e.g. cheb4)", model));
+  }
+  network.basis = Basis::kChebyshev;
+  network.degree = std::stoi(digits);
+}
+
 std::string short_env_name(const std::string& env_id) {
   if (env_id == "CartPole-v1") return "cartpole";
   if (env_id == "MountainCar-v0") return "mountaincar";

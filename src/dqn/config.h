@@ -124,6 +124,10 @@ std::string to_string(ShapingKind kind);
 // Short env names used in run folders: CartPole-v1 -> cartpole.
 std::string short_env_name(const std::string& env_id);
 
+// Sets network.{model, basis, degree} for one of the paper's model names: "mlp" (no basis) or
+// "cheb<N>" (Chebyshev of degree N). Throws ConfigError("network.model", ...) for anything else.
+void set_paper_model(NetworkConfig& network, const std::string& model);
+
 // run_name with {env}, {model} and {seed} substituted.
 std::string resolved_run_name(const RunConfig& config);
 
