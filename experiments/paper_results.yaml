@@ -19,7 +19,8 @@ parameters:
 # The claims of the abstract and Section 5, each as a comparison the report can test:
 #   greater: P(x > y) over final scores, "reproduced" if its 95% CI lies above 0.5;
 #   less_std: std over seeds of x below that of y;  solve_faster: x reaches the solve
-#   threshold in fewer episodes than y (unsolved seeds count as never).
+#   threshold in fewer episodes than y (unsolved seeds count as never); with x_within, also
+#   every x run within that many episodes (the paper's size), else "direction reproduced".
 claims:
   cartpole_n4_beats_mlp:
     text: "CartPole: Ch-DQN N=4 outperforms the MLP baseline (347.9 vs 250.5, about +39%)"
@@ -69,6 +70,7 @@ claims:
     kind: solve_faster
     x: cheb4
     y: mlp
+    x_within: 600
   acrobot_n8_beats_mlp:
     text: "Acrobot: Ch-DQN N=8 finds a better policy than the MLP (-85.5 vs -86.0)"
     env: acrobot

@@ -120,7 +120,8 @@ def save_figure(fig, ax, stem):
     fig.tight_layout()
     paths = [f"{stem}.{ext}" for ext in ("png", "pdf")]
     for p in paths:
-        fig.savefig(p, dpi=130)
+        # No creation date in the PDF, so a regenerated report is byte-identical.
+        fig.savefig(p, dpi=130, metadata={"CreationDate": None} if p.endswith(".pdf") else None)
     plt.close(fig)
     return paths
 
@@ -358,6 +359,12 @@ def judge_claim(claim, groups, st):
         p, ci = stats.prob_improvement([-ex], [-ey], rng)  # fewer episodes is better
         v = stats.verdict(p, ci)
         verdict = {"better": "reproduced", "worse": "contradicted", "inconclusive": "inconclusive"}.get(v, "n/a")
+        # The paper's size of the effect, if the claim states one: x solves within `x_within`
+        # episodes. The direction alone does not reproduce a claim about its size.
+        within = claim.get("x_within")
+        if verdict == "reproduced" and within is not None and not np.all(ex <= float(within)):
+            late = int(np.sum(ex > float(within)))
+            verdict = f"direction reproduced; size not ({late}/{len(ex)} {x} runs need more than {within} episodes)"
 
         def show(e):
             solved = [int(v) for v in e if math.isfinite(v)]

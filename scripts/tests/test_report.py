@@ -204,3 +204,18 @@ def test_report_end_to_end(sweep):
 def test_report_on_an_empty_folder_fails_clearly(tmp_path):
     with pytest.raises(SystemExit, match="no run folders"):
         report.make_report(str(tmp_path))
+
+
+def test_solve_faster_claim_checks_the_stated_size(sweep):
+    for seed, episode in ((0, 30), (1, 45)):
+        path = os.path.join(sweep, "cartpole", "cheb4", f"seed{seed}", "summary.json")
+        summary = json.load(open(path))
+        summary["solved_at_episode"] = episode
+        json.dump(summary, open(path, "w"))
+    groups = cr.group(cr.load_sweep(sweep))
+    claim = {"env": "cartpole", "kind": "solve_faster", "x": "cheb4", "y": "mlp"}
+    assert report.judge_claim(claim, groups, None)["verdict"] == "reproduced"
+    assert report.judge_claim(dict(claim, x_within=50), groups, None)["verdict"] == "reproduced"
+    late = report.judge_claim(dict(claim, x_within=40), groups, None)
+    assert late["verdict"] == "direction reproduced; size not (1/2 cheb4 runs need more than 40 episodes)"
+    assert "2/2 solved, mean 38 episodes" in late["measured"]
