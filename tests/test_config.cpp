@@ -6,6 +6,7 @@
 
 #include <catch2/catch.hpp>
 
+#include "config/sweep.h"
 #include "config/yaml_config.h"
 #include "core/errors.h"
 #include "test_util.h"
@@ -106,5 +107,33 @@ TEST_CASE("the paper's model names set the network", "[config]") {
     CAPTURE(bad);
     CHECK_THROWS_WITH(set_paper_model(n, bad), Catch::Contains("network.model") &&
                                                    Catch::Contains(std::string("'") + bad + "'"));
+  }
+}
+
+TEST_CASE("sweeps: skip drops env/model cells, and names a bad one", "[config][sweep]") {
+  test::TempDir dir;
+  const std::string configs = std::string(CHDQN_SOURCE_DIR) + "/experiments/configs/";
+  const auto write_sweep = [&](const std::string& skip) {
+    const std::string path = dir / "s.yaml";
+    std::ofstream(path) << "name: s\n"
+                        << "envs: {cartpole: " << configs
+                        << "cartpole.yaml, mountaincar: " << configs << "mountaincar.yaml}\n"
+                        << "models: {mlp: {}, coupled: {network.basis: fourier_coupled}}\n"
+                        << "seeds: 2\n"
+                        << skip;
+    return path;
+  };
+  const SweepOptions opt{.out = dir / "results"};
+  const SweepPlan all = expand_sweep(write_sweep(""), opt);
+  CHECK(all.jobs.size() == 4);
+  const SweepPlan some = expand_sweep(write_sweep("skip: [mountaincar/coupled]\n"), opt);
+  std::vector<std::string> ids;
+  for (const auto& job : some.jobs) ids.push_back(job.id);
+  CHECK(ids == std::vector<std::string>{"cartpole/mlp", "cartpole/coupled", "mountaincar/mlp"});
+  CHECK(some.jobs[1].runs.at(0).config.network.basis == Basis::kFourierCoupled);
+  for (const std::string bad : {"acrobot/mlp", "cartpole/cheb4", "cartpole"}) {
+    CAPTURE(bad);
+    const std::string path = write_sweep("skip:\n  - " + bad + "\n");
+    CHECK_THROWS_WITH(expand_sweep(path, opt), Catch::Contains(path + ":6: skip: '" + bad + "'"));
   }
 }

@@ -131,6 +131,41 @@ TEST_CASE("FourierLayer: cos(n pi (x + 1) / 2), same layout and size", "[nets][f
   CHECK(layer->parameters().empty());
 }
 
+TEST_CASE("CoupledFourierLayer: cos(pi c . u) over every c in {0..N}^D", "[nets][fourier]") {
+  CoupledFourierLayer layer(2, 2);
+  REQUIRE(layer->output_dim() == 9);
+  const auto x = torch::tensor({{-1.0F, 0.4F}, {0.2F, -0.6F}});
+  const auto phi = layer->forward(x);  // [2, 9]
+  REQUIRE(phi.sizes() == torch::IntArrayRef({2, 9}));
+  for (int b = 0; b < 2; ++b) {
+    const double u1 = (x[b][0].item<double>() + 1.0) / 2.0;
+    const double u2 = (x[b][1].item<double>() + 1.0) / 2.0;
+    for (int c1 = 0; c1 <= 2; ++c1) {
+      for (int c2 = 0; c2 <= 2; ++c2) {  // the first dimension is the most significant digit
+        CAPTURE(b, c1, c2);
+        CHECK(phi[b][c1 * 3 + c2].item<double>() ==
+              Approx(std::cos(std::numbers::pi * (c1 * u1 + c2 * u2))).margin(1e-6));
+      }
+    }
+  }
+  // It contains the uncoupled basis: c = (n, 0) are FourierLayer's terms of dimension 1.
+  const auto uncoupled = FourierLayer(2)->forward(x);  // [2, 6]
+  for (int n = 0; n <= 2; ++n) {
+    CHECK(torch::allclose(phi.select(1, n * 3), uncoupled.select(1, n), 1e-6, 1e-6));
+  }
+  CHECK(layer->parameters().empty());
+  // Population layout [K, B, D] works like any batch dimension.
+  CHECK(layer->forward(torch::zeros({3, 5, 2})).sizes() == torch::IntArrayRef({3, 5, 9}));
+  CHECK(CoupledFourierLayer(4, 4)->output_dim() == 625);
+  CHECK_THROWS_AS(CoupledFourierLayer(6, 8), std::invalid_argument);  // 9^6 = 531,441
+  CHECK_THROWS_AS(CoupledFourierLayer(0, 2), std::invalid_argument);
+  CHECK(basis_feature_count(Basis::kFourierCoupled, 64, 64) > kMaxCoupledFourierFeatures);
+  // CartPole, N = 4: 625 features into the paper's 64-64 MLP.
+  CHECK(QNetwork(cartpole_options(Basis::kFourierCoupled, 4))->parameters_per_member() ==
+        625 * 64 + 64 + 64 * 64 + 64 + 64 * 2 + 2);
+  CHECK(parse_basis(to_string(Basis::kFourierCoupled)) == Basis::kFourierCoupled);
+}
+
 TEST_CASE("InputNormalizer: maps [low, high] to [-1, 1], clamps, counts, keeps NaN",
           "[nets][normalizer]") {
   InputNormalizer norm(InputNormalizerOptions({-2.0, 0.0}, {2.0, 10.0}));
@@ -147,13 +182,17 @@ TEST_CASE("InputNormalizer: maps [low, high] to [-1, 1], clamps, counts, keeps N
 }
 
 TEST_CASE("QNetwork: shapes, single and batched", "[nets][qnetwork]") {
-  const auto basis = GENERATE(Basis::kNone, Basis::kChebyshev, Basis::kFourier);
+  const auto basis =
+      GENERATE(Basis::kNone, Basis::kChebyshev, Basis::kFourier, Basis::kFourierCoupled);
   CAPTURE(to_string(basis));
   QNetwork q(cartpole_options(basis, 4));
   CHECK(q->forward(torch::zeros({5, 4})).sizes() == torch::IntArrayRef({5, 2}));
   CHECK(q->forward(torch::zeros({1, 4})).sizes() == torch::IntArrayRef({1, 2}));
   CHECK(q->forward(torch::zeros({1, 5, 4})).sizes() == torch::IntArrayRef({1, 5, 2}));
-  CHECK(q->feature_dim() == (basis == Basis::kNone ? 4 : 20));
+  CHECK(q->feature_dim() == (basis == Basis::kNone             ? 4
+                             : basis == Basis::kFourierCoupled ? 625
+                                                               : 20));
+  CHECK(q->feature_dim() == basis_feature_count(basis, 4, 4));
   QNetwork pop(cartpole_options(basis, 4, 3));
   CHECK(pop->forward(torch::zeros({3, 5, 4})).sizes() == torch::IntArrayRef({3, 5, 2}));
   CHECK_THROWS_AS(pop->forward(torch::zeros({5, 4})), std::invalid_argument);

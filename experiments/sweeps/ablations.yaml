@@ -4,6 +4,9 @@
 #   mlp_wide  an MLP widened to Ch-DQN's parameter count                -> basis or capacity?
 #   cheb      Ch-DQN at the paper's best degree for the env
 #   fourier   cos(n pi (z + 1) / 2), n = 0..N: Chebyshev without the arccos warp -> why Chebyshev?
+#   fourier_coupled  Konidaris et al.'s full Fourier basis cos(pi c . u), c in {0..N}^D: the
+#             fixed basis of the RL literature. (N + 1)^D features: 625 for CartPole, 25 for
+#             MountainCar; Acrobot's 9^6 = 531,441 is not run (skip).
 # The degree per env: CartPole N=4 (the paper's best), Acrobot N=8 (the paper's best),
 # MountainCar N=4 (the paper finds all degrees equal; its headline degree). mlp_wide matches the
 # Ch-DQN of that degree (build/chdqn params prints the widths).
@@ -24,6 +27,8 @@ models:
   mlp_wide: {network.basis: none, network.match_chebyshev_parameters: true}
   cheb: {network.basis: chebyshev}
   fourier: {network.basis: fourier}
+  fourier_coupled: {network.basis: fourier_coupled}
+skip: [acrobot/fourier_coupled]
 seeds: 10
 quick:
   budget.episodes: 0

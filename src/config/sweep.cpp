@@ -79,8 +79,9 @@ SweepPlan expand_sweep(const std::string& path, const SweepOptions& opt) {
   if (!fs::exists(path)) throw ConfigError("", "no such file", path);
   const YAML::Node root = parse_yaml(read_file(path), path);
   if (!root.IsMap()) throw ConfigError("", "a sweep file is a mapping", path);
-  const std::vector<std::string> known = {"name",      "description",   "envs", "models", "seeds",
-                                          "overrides", "env_overrides", "grid", "quick"};
+  const std::vector<std::string> known = {"name",  "description",  "envs", "models",
+                                          "seeds", "overrides",    "grid", "quick",
+                                          "skip",  "env_overrides"};
   for (const auto& kv : root) {
     const auto key = kv.first.as<std::string>();
     if (std::find(known.begin(), known.end(), key) == known.end()) {
@@ -157,6 +158,24 @@ SweepPlan expand_sweep(const std::string& path, const SweepOptions& opt) {
       throw ConfigError("--models", fmt::format("'{}' is not a model of {}", f, path));
   }
 
+  // skip: [env/model, ...] - cells of the envs x models cross that are not run.
+  std::vector<std::string> skip;
+  if (const YAML::Node sk = root["skip"]; sk && !sk.IsNull()) {
+    if (!sk.IsSequence())
+      throw ConfigError("skip", "expected a list of env/model", path, line_of(sk));
+    for (const auto& item : sk) {
+      const auto cell = item.as<std::string>();
+      const auto slash = cell.find('/');
+      if (slash == std::string::npos || !envs[cell.substr(0, slash)] ||
+          !models[cell.substr(slash + 1)]) {
+        throw ConfigError(
+            "skip", fmt::format("'{}' is not env/model of this sweep's envs and models", cell),
+            path, line_of(item));
+      }
+      skip.push_back(cell);
+    }
+  }
+
   for (const auto& e : envs) {
     const auto env_label = e.first.as<std::string>();
     if (!selected(opt.envs, env_label)) continue;
@@ -168,6 +187,8 @@ SweepPlan expand_sweep(const std::string& path, const SweepOptions& opt) {
     for (const auto& m : models) {
       const auto model_label = m.first.as<std::string>();
       if (!selected(opt.models, model_label)) continue;
+      if (std::find(skip.begin(), skip.end(), env_label + "/" + model_label) != skip.end())
+        continue;
       const auto model_overrides = read_overrides(m.second, "models." + model_label, path);
       for (const auto& point : points) {
         std::vector<std::string> sets;

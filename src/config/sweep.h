@@ -11,6 +11,7 @@
 //   overrides: {key.path: value}      # every run
 //   env_overrides: {acrobot: {key.path: value}}
 //   grid: {key.path: [v1, v2]}        # crossed with models; adds "key=value" to folder names
+//   skip: [acrobot/fourier_coupled]   # env/model cells not run
 //   quick: {key.path: value}          # applied with --quick (smoke preset)
 #pragma once
 

@@ -144,10 +144,18 @@ void validate(const RunConfig& c) {
   }
   require(n.activation == "relu", "network.activation", "only 'relu' is supported", n.activation);
   require(!(n.normalize_input && n.basis != Basis::kNone), "network.normalize_input",
-          "only applies to basis none (chebyshev and fourier always normalise)", "true");
+          "only applies to basis none (the other bases always normalise)", "true");
   require(!n.match_chebyshev_parameters || n.basis == Basis::kNone,
           "network.match_chebyshev_parameters", "only applies to basis none", "true");
   require(!n.model.empty(), "network.model", "must not be empty", "''");
+  if (n.basis == Basis::kFourierCoupled) {
+    const int64_t features = basis_feature_count(n.basis, spec.obs_dim, n.degree);
+    require(features <= kMaxCoupledFourierFeatures, "network.degree",
+            fmt::format("fourier_coupled on {}'s {} dimensions has (degree + 1)^{} features; at "
+                        "most {} are allowed (use a lower degree or basis fourier)",
+                        c.env, spec.obs_dim, spec.obs_dim, kMaxCoupledFourierFeatures),
+            n.degree);
+  }
 
   const bool needs_bounds = n.basis != Basis::kNone || n.normalize_input;
   const auto& nm = c.normalizer;

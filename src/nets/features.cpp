@@ -52,6 +52,44 @@ torch::Tensor FourierLayerImpl::forward(const torch::Tensor& x) {
   return torch::cos((x + 1).unsqueeze(-1) * frequencies).flatten(-2);
 }
 
+CoupledFourierLayerImpl::CoupledFourierLayerImpl(CoupledFourierLayerOptions options_)
+    : options(std::move(options_)) {
+  reset();
+}
+
+int64_t CoupledFourierLayerImpl::output_dim() const {
+  return basis_feature_count(Basis::kFourierCoupled, options.input_dim(), options.degree());
+}
+
+void CoupledFourierLayerImpl::reset() {
+  const int64_t d = options.input_dim();
+  const int64_t n = options.degree();
+  if (d < 1 || n < 0) {
+    throw std::invalid_argument(fmt::format(
+        "CoupledFourierLayer: needs input_dim >= 1 and degree >= 0 (got {}, {})", d, n));
+  }
+  const int64_t m = output_dim();
+  if (m > kMaxCoupledFourierFeatures) {
+    throw std::invalid_argument(
+        fmt::format("CoupledFourierLayer: (degree + 1)^input_dim = {}^{} features, more than {}",
+                    n + 1, d, kMaxCoupledFourierFeatures));
+  }
+  std::vector<float> c(static_cast<std::size_t>(d * m));
+  for (int64_t col = 0; col < m; ++col) {
+    int64_t rest = col;
+    for (int64_t dim = d - 1; dim >= 0; --dim) {  // the last dimension is the least significant
+      c[dim * m + col] = static_cast<float>(static_cast<double>(rest % (n + 1)) * std::numbers::pi);
+      rest /= n + 1;
+    }
+  }
+  frequencies = register_buffer("frequencies", torch::tensor(c).reshape({d, m}));
+}
+
+torch::Tensor CoupledFourierLayerImpl::forward(const torch::Tensor& x) {
+  // u = (x + 1) / 2 in [0, 1]^D; [..., D] @ [D, M] -> pi c_m . u for every m.
+  return torch::cos(torch::matmul((x + 1) * 0.5, frequencies));
+}
+
 InputNormalizerImpl::InputNormalizerImpl(InputNormalizerOptions options_)
     : options(std::move(options_)) {
   reset();

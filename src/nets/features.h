@@ -3,12 +3,15 @@
 //   InputNormalizer   s -> clamp(2 (s - low) / (high - low) - 1, -1, 1)   per dimension
 //   ChebyshevLayer    z -> [T0(z1)..TN(z1), T0(z2)..TN(z2), ...]          Phi(s) of the paper
 //   FourierLayer      z -> [cos(0 pi u1)..cos(N pi u1), ...], u = (z + 1) / 2
+//   CoupledFourierLayer z -> [cos(pi c . u) for c in {0..N}^D], u = (z + 1) / 2
 //
 // ChebyshevLayer is Section 3.2 of Yazdannik et al. (../shared/paper): T0 = 1, T1 = x,
 // T_{n+1} = 2 x T_n - T_{n-1}, evaluated with torch ops so autograd differentiates it. It has
 // no learnable parameters (the paper's CartPole parameter counts imply none). Since
 // T_n(x) = cos(n arccos x), FourierLayer is the same basis without the arccos warp: the control
 // that isolates what is specific to Chebyshev (Konidaris et al. 2011's uncoupled Fourier basis).
+// CoupledFourierLayer is Konidaris et al.'s full Fourier basis, with products of dimensions
+// (cos of sums of frequencies); its (N + 1)^D features limit it to few dimensions or low N.
 //
 // Inputs outside [-1, 1] make the polynomials explode (T8(2) = 18817), hence the clamp; how often
 // it clamps is reported (`count_clamped`) because heavy clamping silently changes the features.
@@ -21,6 +24,8 @@
 #include <torch/nn/cloneable.h>
 #include <torch/nn/pimpl.h>
 #include <torch/types.h>
+
+#include "nets/basis.h"
 
 namespace chdqn {
 
@@ -60,6 +65,31 @@ class FourierLayerImpl : public torch::nn::Cloneable<FourierLayerImpl> {
   torch::Tensor frequencies;  // buffer [N + 1]: n * pi / 2
 };
 TORCH_MODULE(FourierLayer);
+
+struct CoupledFourierLayerOptions {
+  CoupledFourierLayerOptions(int64_t input_dim, int64_t degree)
+      : input_dim_(input_dim), degree_(degree) {}
+  TORCH_ARG(int64_t, input_dim);  // D >= 1
+  TORCH_ARG(int64_t, degree);     // N >= 0: every coefficient vector c in {0..N}^D
+};
+
+class CoupledFourierLayerImpl : public torch::nn::Cloneable<CoupledFourierLayerImpl> {
+ public:
+  CoupledFourierLayerImpl(int64_t input_dim, int64_t degree)
+      : CoupledFourierLayerImpl(CoupledFourierLayerOptions(input_dim, degree)) {}
+  explicit CoupledFourierLayerImpl(CoupledFourierLayerOptions options);
+  // Throws std::invalid_argument if (N + 1)^D > kMaxCoupledFourierFeatures.
+  void reset() override;
+  // [..., D] with values in [-1, 1] -> [..., (N + 1)^D]. Feature m is cos(pi c_m . u) where c_m
+  // are the base-(N + 1) digits of m, the first dimension most significant: for D = 2,
+  // c = (0,0), (0,1), .., (0,N), (1,0), ..; feature 0 is the constant 1.
+  torch::Tensor forward(const torch::Tensor& x);
+  int64_t output_dim() const;
+
+  CoupledFourierLayerOptions options;
+  torch::Tensor frequencies;  // buffer [D, (N + 1)^D]: pi * c_m[d] in column m
+};
+TORCH_MODULE(CoupledFourierLayer);
 
 struct InputNormalizerOptions {
   InputNormalizerOptions(std::vector<double> low, std::vector<double> high)

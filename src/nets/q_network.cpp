@@ -34,6 +34,10 @@ void QNetworkImpl::reset() {
   } else if (o.basis() == Basis::kFourier) {
     fourier_ = register_module("fourier", FourierLayer(o.degree()));
     feature_dim_ = fourier_->output_dim(o.obs_dim());
+  } else if (o.basis() == Basis::kFourierCoupled) {
+    coupled_fourier_ =
+        register_module("coupled_fourier", CoupledFourierLayer(o.obs_dim(), o.degree()));
+    feature_dim_ = coupled_fourier_->output_dim();
   }
   layers_.clear();
   int64_t in = feature_dim_;
@@ -63,6 +67,7 @@ void QNetworkImpl::initialize(std::span<const uint64_t> member_seeds) {
 torch::Tensor QNetworkImpl::basis(const torch::Tensor& z) {
   if (!chebyshev_.is_empty()) return chebyshev_->forward(z);
   if (!fourier_.is_empty()) return fourier_->forward(z);
+  if (!coupled_fourier_.is_empty()) return coupled_fourier_->forward(z);
   return z;
 }
 

@@ -5,7 +5,8 @@
 //                       ├─ basis none       : raw state (the standard DQN baseline), or the
 //                       │                     normalised state if normalize_input (`mlp_norm`)
 //                       ├─ basis chebyshev  : InputNormalizer ─ ChebyshevLayer(N)  (Ch-DQN)
-//                       └─ basis fourier    : InputNormalizer ─ FourierLayer(N)    (control)
+//                       ├─ basis fourier    : InputNormalizer ─ FourierLayer(N)    (control)
+//                       └─ basis fourier_coupled : InputNormalizer ─ CoupledFourierLayer(D, N)
 //
 // K is the population: K independent networks (one per seed) held as batched weights, so one
 // op serves K agents; K = 1 is an ordinary network and also accepts [B, D] -> [B, A]. The
@@ -41,7 +42,7 @@ struct QNetworkOptions {
   TORCH_ARG(int64_t, num_actions);
   TORCH_ARG(std::vector<int64_t>, hidden) = std::vector<int64_t>{64, 64};  // ReLU after each
   TORCH_ARG(Basis, basis) = Basis::kNone;
-  TORCH_ARG(int64_t, degree) = 4;            // N, for chebyshev / fourier
+  TORCH_ARG(int64_t, degree) = 4;            // N, for chebyshev / fourier / fourier_coupled
   TORCH_ARG(std::vector<double>, low);       // normaliser bounds (needed unless basis none and
   TORCH_ARG(std::vector<double>, high);      //   normalize_input false)
   TORCH_ARG(bool, normalize_input) = false;  // basis none only: feed the normalised state
@@ -81,6 +82,7 @@ class QNetworkImpl : public torch::nn::Cloneable<QNetworkImpl> {
   InputNormalizer normalizer_{nullptr};
   ChebyshevLayer chebyshev_{nullptr};
   FourierLayer fourier_{nullptr};
+  CoupledFourierLayer coupled_fourier_{nullptr};
   std::vector<BatchedLinear> layers_;
   int64_t feature_dim_ = 0;
 };
