@@ -201,7 +201,8 @@ SweepPlan expand_sweep(const std::string& path, const SweepOptions& opt) {
         }
         std::string variant;
         for (const auto& o : point) {
-          variant += (variant.empty() ? "" : ",") + folder_safe(o.key + "=" + o.value);
+          if (!variant.empty()) variant += ',';
+          variant += folder_safe(o.key + "=" + o.value);
         }
         // Quoted: unquoted {env} would be a YAML flow mapping.
         sets.push_back(fmt::format("out_dir=\"{}\"", plan.root));
