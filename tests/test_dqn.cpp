@@ -3,10 +3,12 @@
 // divergence, and training from the command line.
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <string>
 
 #include <torch/torch.h>
 #include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
 
 #include "config/yaml_config.h"
 #include "dqn/trainer_impl.h"
@@ -272,6 +274,43 @@ TEST_CASE("a member's curve does not depend on the population it ran in", "[dqn]
     CHECK(p == s);
     CHECK(p.size() > 50);
   }
+}
+
+TEST_CASE("every network variant trains, and its members do not depend on the population",
+          "[dqn][population][variants]") {
+  // The ablation controls go through the same trainer as mlp and cheb<N>: feature sizes,
+  // replay rows and parameter counts must follow the variant (fourier_coupled: 625 features).
+  const std::string variant = GENERATE("mlp_norm", "mlp_wide", "fourier", "fourier_coupled");
+  CAPTURE(variant);
+  const auto config = [&](const fs::path& out, uint64_t seed) {
+    RunConfig c = cartpole(out, "cheb4");
+    c.network.model = variant;
+    c.network.basis = variant == "fourier"           ? Basis::kFourier
+                      : variant == "fourier_coupled" ? Basis::kFourierCoupled
+                                                     : Basis::kNone;
+    c.network.normalize_input = variant == "mlp_norm";
+    c.network.match_chebyshev_parameters = variant == "mlp_wide";
+    c.budget = {.episodes = 0, .steps = 1500};
+    c.seed = seed;
+    return c;
+  };
+  test::TempDir pop, solo;
+  REQUIRE(train({make_member(config(pop.path(), 0)), make_member(config(pop.path(), 1))},
+                {.quiet = true})
+              .all_completed());
+  REQUIRE(train({make_member(config(solo.path(), 1))}, {.quiet = true}).all_completed());
+  const auto p = test::without_last_column(test::slurp(pop.path() / variant / "seed1/curve.csv"));
+  CHECK(p == test::without_last_column(test::slurp(solo.path() / variant / "seed1/curve.csv")));
+  CHECK(p.size() > 50);
+  const auto summary =
+      nlohmann::json::parse(test::slurp(solo.path() / variant / "seed1/summary.json"));
+  const RunConfig solo_config = config(solo.path(), 1);
+  QNetwork net(network_options(solo_config, env_spec(solo_config.env), 1));
+  CHECK(summary.at("feature_dim") == net->feature_dim());
+  CHECK(summary.at("parameters") == net->parameters_per_member());
+  const std::map<std::string, int64_t> expected_params = {
+      {"mlp_norm", 4610}, {"mlp_wide", 5611}, {"fourier", 5634}, {"fourier_coupled", 44354}};
+  CHECK(summary.at("parameters") == expected_params.at(variant));
 }
 
 TEST_CASE("a non-finite loss stops the member as diverged and keeps its CSV", "[dqn][divergence]") {

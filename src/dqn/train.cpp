@@ -49,7 +49,7 @@ bool TrainResult::all_completed() const {
 }
 
 int64_t feature_dim(const RunConfig& config, int64_t obs_dim) {
-  return config.network.basis == Basis::kNone ? obs_dim : obs_dim * (config.network.degree + 1);
+  return basis_feature_count(config.network.basis, obs_dim, config.network.degree);
 }
 
 namespace {
@@ -68,7 +68,8 @@ int64_t mlp_parameters(int64_t in, const std::vector<int64_t>& hidden, int64_t a
 int matched_mlp_width(const RunConfig& config, int degree) {
   const EnvSpec& spec = env_spec(config.env);
   const std::vector<int64_t> hidden(config.network.hidden.begin(), config.network.hidden.end());
-  const int64_t target = mlp_parameters(spec.obs_dim * (degree + 1), hidden, spec.num_actions);
+  const int64_t target = mlp_parameters(
+      basis_feature_count(Basis::kChebyshev, spec.obs_dim, degree), hidden, spec.num_actions);
   int best = 1;
   int64_t best_gap = std::numeric_limits<int64_t>::max();
   for (int w = 1; w <= 8192; ++w) {
