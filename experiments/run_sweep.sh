@@ -79,43 +79,17 @@ start=$(date +%s)
 job_field() { printf '%s' "$1" | cut -f"$2"; }
 log_of() { printf '%s/logs/%s.log' "$root" "$(job_field "$1" 1 | tr '/#' '__')"; }
 
-# Progress in env steps over the runs still to do: "done projected", where projected is each
-# run's expected total - its budget in steps, or for an episode budget its steps so far scaled to
-# the budget (an estimate that firms up as runs go on), at most est_steps.
-progress_steps() {
-  local done=0 proj=0 line dir est eps last steps ep p
-  for line in "${todo[@]}"; do
-    est=$(job_field "$line" 6)
-    eps=$(job_field "$line" 9); eps=${eps:-0}
-    for dir in $(job_field "$line" 8 | tr ',' ' '); do
-      steps=0; ep=0
-      if [ -f "$dir/curve.csv" ]; then
-        last=$(tail -n 1 "$dir/curve.csv")
-        ep=${last%%,*}; steps=$(printf '%s' "$last" | cut -d, -f2)
-        case "$steps$ep" in *[!0-9]*|'') steps=0; ep=0 ;; esac
-      fi
-      p=$est
-      if [ -f "$dir/summary.json" ] && grep -q '"status": "\(completed\|diverged\)"' "$dir/summary.json"; then
-        p=$steps
-      elif [ "$eps" -gt 0 ] && [ "$ep" -gt 0 ]; then
-        p=$(( steps * eps / ep )); [ "$p" -gt "$est" ] && p=$est
-      fi
-      [ "$p" -lt "$steps" ] && p=$steps
-      done=$((done + steps)); proj=$((proj + p))
-    done
-  done
-  echo "$done $proj"
-}
-read -r work_start _ < <(progress_steps)
-
+# Progress line; the ETA (scripts/sweep_eta.awk) follows each unfinished run's own pace and
+# recent episode length, and the number of parallel slots.
 show_progress() {
-  local now elapsed work proj eta="?"
+  local now elapsed eta
   now=$(date +%s); elapsed=$((now - start))
-  read -r work proj < <(progress_steps)
-  if [ "$work" -gt "$work_start" ] && [ "$elapsed" -gt 0 ]; then
-    eta=$(( (proj - work) * elapsed / (work - work_start) ))
-    eta="~$((eta / 60))m$((eta % 60))s"
-  fi
+  eta=$(printf '%s\n' "${todo[@]}" | awk -F'\t' -v slots="$jobs" -f scripts/sweep_eta.awk)
+  case "$eta" in
+    ''|*[!0-9]*) eta="?" ;;
+    *) if [ "$eta" -ge 3600 ]; then eta=$(printf '~%dh%02dm' $((eta / 3600)) $((eta % 3600 / 60)))
+       else eta=$(printf '~%dm%02ds' $((eta / 60)) $((eta % 60))); fi ;;
+  esac
   printf '[%s] jobs: %d done, %d running, %d failed, %d total | elapsed %dm%02ds | ETA %s\n' \
     "$(date +%H:%M:%S)" "$done_count" "${#pid_job[@]}" "${#failed[@]}" "$total" \
     $((elapsed / 60)) $((elapsed % 60)) "$eta"

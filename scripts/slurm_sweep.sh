@@ -117,7 +117,7 @@ fi
 # Follow: squeue lists the tasks that have not ended (finished ones may linger for MinJobAge
 # seconds in COMPLETED/FAILED states, which are not counted as active).
 start=$(date +%s)
-last=""
+last=""; last_print=0
 while :; do
   states=$(squeue -h -j "$jobid" -o '%T' 2>/dev/null)
   running=$(printf '%s\n' "$states" | grep -c -E '^(RUNNING|COMPLETING|CONFIGURING)$')
@@ -131,12 +131,15 @@ while :; do
   elapsed=$(( $(date +%s) - start ))
   msg=$(printf 'tasks: %d finished (%d failed), %d running, %d pending, %d total | elapsed %dm%02ds' \
     "$finished" "$failed" "$running" "$pending" "$n" $((elapsed / 60)) $((elapsed % 60)))
-  if [ "$finished" -gt 0 ] && [ "$finished" -lt "$n" ]; then
-    eta=$(( elapsed * (n - finished) / finished ))
-    msg="$msg | ETA $((eta / 60))m$((eta % 60))s"
+  # The ETA follows the runs' own pace (scripts/sweep_eta.awk), with as many slots as tasks
+  # are running now (the cluster decides how many run at once).
+  eta=$(awk -F'\t' -v slots="$running" -f scripts/sweep_eta.awk "$tasks")
+  state=${msg% | elapsed*}   # print when the counts change, else every 30 s
+  if [ "$state" != "$last" ] || [ $((elapsed - last_print)) -ge 30 ]; then
+    case "$eta" in ''|*[!0-9]*) ;; *) msg="$msg | ETA ~$((eta / 60))m$((eta % 60))s" ;; esac
+    echo "[$(date +%H:%M:%S)] $msg"
+    last=$state; last_print=$elapsed
   fi
-  [ "$msg" != "$last" ] && echo "[$(date +%H:%M:%S)] $msg"
-  last=$msg
   [ $((running + pending)) -eq 0 ] && break
   sleep 3
 done
