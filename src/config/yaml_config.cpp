@@ -165,7 +165,8 @@ RunConfig from_tree(const YAML::Node& root, const TreeSource& src) {
 
   Section net = top.sub("network");
   net.get("model", c.network.model);
-  net.get_choice("basis", c.network.basis, parse_basis, "none, chebyshev, fourier, fourier_coupled");
+  net.get_choice("basis", c.network.basis, parse_basis,
+                 "none, chebyshev, fourier, fourier_coupled");
   net.get("degree", c.network.degree);
   net.get("hidden", c.network.hidden);
   net.get("activation", c.network.activation);
