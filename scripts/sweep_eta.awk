@@ -1,5 +1,6 @@
-# Remaining wall time of a sweep, in seconds ("?" until some run has a measured pace), for the
-# progress lines of experiments/run_sweep.sh and scripts/slurm_sweep.sh.
+# Remaining wall time of a sweep in seconds, for the progress lines of experiments/run_sweep.sh
+# and scripts/slurm_sweep.sh: 0 when every run has finished, "?" while no unfinished run has a
+# measured pace yet.
 #
 #   awk -F'\t' -v slots=N -f scripts/sweep_eta.awk  <  the plan.tsv lines of the jobs to do
 #
@@ -37,6 +38,7 @@ function finished(dir,    line, done) {
   left[NR] = 0; unstarted[NR] = 0
   for (d = 1; d <= ndirs[NR]; d++) {
     if (finished(dirs[d])) continue
+    unfinished++
     got = lastlines(dirs[d] "/curve.csv", 20)
     if (got == 0) { unstarted[NR]++; continue }
     nf = split(recent[got - 1], f, ",")
@@ -59,6 +61,7 @@ function finished(dir,    line, done) {
   }
 }
 END {
+  if (unfinished == 0) { print 0; exit }
   if (n_all == 0) { print "?"; exit }
   total = 0; longest = 0
   for (j = 1; j <= NR; j++) {

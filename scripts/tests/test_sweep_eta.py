@@ -49,11 +49,12 @@ def test_eta_follows_pace_and_recent_length(tmp_path):
     assert eta([started, pending], 2) == "10"
 
 
-def test_eta_unknown_until_a_run_has_a_pace_and_zero_when_finished(tmp_path):
+def test_eta_unknown_until_a_run_has_a_pace_and_zero_when_all_finished(tmp_path):
     root = str(tmp_path)
     assert eta([plan_line("acrobot", 1000, 0, [os.path.join(root, "x")])], 2) == "?"
     done = run_folder(root, "d", 5, 10, 0.01, status="completed")
-    assert eta([plan_line("acrobot", 1000, 0, [done])], 2) == "?"
+    assert eta([plan_line("acrobot", 1000, 0, [done])], 2) == "0"
+    assert eta([plan_line("acrobot", 1000, 0, [done, os.path.join(root, "y")])], 2) == "?"
     # A step budget: the remaining steps at the run's pace, capped episodes do not matter.
     running = run_folder(root, "r", 5, 100, 0.02)   # 500 of 1000 steps, 0.02 s each
     assert eta([plan_line("acrobot", 1000, 0, [done, running])], 2) == "10"
