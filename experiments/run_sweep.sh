@@ -84,12 +84,7 @@ log_of() { printf '%s/logs/%s.log' "$root" "$(job_field "$1" 1 | tr '/#' '__')";
 show_progress() {
   local now elapsed eta
   now=$(date +%s); elapsed=$((now - start))
-  eta=$(printf '%s\n' "${todo[@]}" | awk -F'\t' -v slots="$jobs" -f scripts/sweep_eta.awk)
-  case "$eta" in
-    ''|*[!0-9]*) eta="?" ;;
-    *) if [ "$eta" -ge 3600 ]; then eta=$(printf '~%dh%02dm' $((eta / 3600)) $((eta % 3600 / 60)))
-       else eta=$(printf '~%dm%02ds' $((eta / 60)) $((eta % 60))); fi ;;
-  esac
+  eta=$(printf '%s\n' "${todo[@]}" | awk -F'\t' -v slots="$jobs" -v human=1 -f scripts/sweep_eta.awk)
   printf '[%s] jobs: %d done, %d running, %d failed, %d total | elapsed %dm%02ds | ETA %s\n' \
     "$(date +%H:%M:%S)" "$done_count" "${#pid_job[@]}" "${#failed[@]}" "$total" \
     $((elapsed / 60)) $((elapsed % 60)) "$eta"

@@ -60,6 +60,19 @@ def model_order(models):
     return sorted(models, key=key)
 
 
+def env_order(groups):
+    """The paper's environments first, in its order, then any others."""
+    return [e for e in ENV_TITLES if e in groups] + [e for e in groups if e not in ENV_TITLES]
+
+
+def count_label(counts):
+    """'10' or '8-10': how many seeds / runs stand behind a figure or table."""
+    counts = sorted(set(counts))
+    if not counts:
+        return "0"
+    return str(counts[0]) if len(counts) == 1 else f"{counts[0]}-{counts[-1]}"
+
+
 def completed(runs):
     return [r for r in runs if r.status == "completed"]
 
@@ -145,7 +158,7 @@ def plot_curves(env, models, window, out_dir):
         ax.fill_between(x, lo, hi, color=line.get_color(), alpha=0.2, lw=0)
         counts.append(len(runs))
     title = ENV_TITLES.get(env, env)
-    seeds = f"{min(counts)}-{max(counts)}" if counts and min(counts) != max(counts) else (str(counts[0]) if counts else "0")
+    seeds = count_label(counts)
     ax.set_title(f"{title}: return per episode, {seeds} seeds per model\n"
                  f"mean over seeds, shaded 95% bootstrap CI; trailing moving average over {window} "
                  f"episodes", fontsize=9)
@@ -175,7 +188,7 @@ def plot_profiles(env, models, out_dir):
         line, = ax.plot(taus, frac, label=f"{model} (n={len(scores)})", lw=1.6)
         ax.fill_between(taus, blo, bhi, color=line.get_color(), alpha=0.15, lw=0)
         counts.append(len(scores))
-    seeds = f"{min(counts)}-{max(counts)}" if min(counts) != max(counts) else str(counts[0])
+    seeds = count_label(counts)
     ax.set_title(f"{ENV_TITLES.get(env, env)}: performance profile ({seeds} runs per model)",
                  fontsize=9)
     ax.set_xlabel(r"final score $\tau$ (mean return, last 100 training episodes)")
@@ -250,10 +263,9 @@ def pairwise_table(env, models, out_dir):
             mark = {"better": " ▲", "worse": " ▼"}.get(stats.verdict(p, ci), "")
             row.append(f"{p:.2f} {fmt_ci(ci, 2)}{mark}")
         rows.append(row)
-    n = sorted({len(v) for v in scores.values()})
     md = write_table(os.path.join(out_dir, f"pairwise_{env}"), header, rows,
                      f"{ENV_TITLES.get(env, env)}: probability of improvement over final scores "
-                     f"({'-'.join(str(k) for k in (n[0], n[-1])) if len(n) > 1 else n[0]} runs "
+                     f"({count_label(len(v) for v in scores.values())} runs "
                      f"per model); ▲ / ▼: the 95% CI lies above / below 0.5")
     return md, data
 
@@ -281,7 +293,7 @@ def table1(groups, out_dir):
          + (f" {c['budget']['steps']} steps" if c["budget"]["steps"] else "")),
         ("solve threshold (window)", lambda c: f"{c['solve']['threshold']} ({c['solve']['window']})"),
     ]
-    envs = [e for e in ENV_TITLES if e in groups] + [e for e in groups if e not in ENV_TITLES]
+    envs = env_order(groups)
     header = ["hyperparameter"] + [ENV_TITLES.get(e, e) for e in envs]
     rows = []
     for name, get in keys:
@@ -323,7 +335,10 @@ def table2(groups, paper, out_dir):
 
 
 # ------------------------------------------------------------------------- paper comparison
-def judge_claim(claim, groups, st):
+CLAIM_VERDICTS = {"better": "reproduced", "worse": "contradicted", "inconclusive": "inconclusive"}
+
+
+def judge_claim(claim, groups):
     env, kind, x, y = claim["env"], claim["kind"], claim["x"], claim["y"]
     rng = stats.rng_for(env, x, y, kind)
     if env not in groups or x not in groups[env] or y not in groups[env]:
@@ -334,22 +349,14 @@ def judge_claim(claim, groups, st):
         return {"verdict": "no data", "measured": "-"}
     if kind == "greater":
         p, ci = stats.prob_improvement([xs], [ys], stats.rng_for(env, x, y))
-        v = stats.verdict(p, ci)
-        verdict = {"better": "reproduced", "worse": "contradicted", "inconclusive": "inconclusive"}[v] if v != "n/a" else "n/a"
+        verdict = CLAIM_VERDICTS.get(stats.verdict(p, ci), "n/a")
         measured = (f"{x} {fmt(np.mean(xs))} vs {y} {fmt(np.mean(ys))}; P({x} > {y}) = {p:.2f} "
                     f"{fmt_ci(ci, 2)} (n = {len(xs)}, {len(ys)})")
         return {"verdict": verdict, "measured": measured, "p": p, "ci": ci}
     if kind == "less_std":
         sx = float(np.std(xs, ddof=1)) if len(xs) > 1 else math.nan
         sy = float(np.std(ys, ddof=1)) if len(ys) > 1 else math.nan
-        # Bootstrap the ratio of standard deviations.
-        samples = []
-        for _ in range(stats.N_BOOT):
-            bx = xs[rng.integers(0, len(xs), len(xs))]
-            by = ys[rng.integers(0, len(ys), len(ys))]
-            sdy = np.std(by, ddof=1) if len(by) > 1 else math.nan
-            samples.append(np.std(bx, ddof=1) / sdy if sdy > 0 else math.nan)
-        ci = stats._ci(samples)
+        ci = stats.std_ratio_ci(xs, ys, rng)
         verdict = ("reproduced" if ci[1] < 1 else "contradicted" if ci[0] > 1 else "inconclusive")
         return {"verdict": verdict, "measured": f"std {x} {fmt(sx)} vs {y} {fmt(sy)}; ratio 95% CI {fmt_ci(ci, 2)}"}
     if kind == "solve_faster":
@@ -357,8 +364,7 @@ def judge_claim(claim, groups, st):
         ex = np.array([episodes_to_solve(r) or math.inf for r in completed(groups[env][x])], float)
         ey = np.array([episodes_to_solve(r) or math.inf for r in completed(groups[env][y])], float)
         p, ci = stats.prob_improvement([-ex], [-ey], rng)  # fewer episodes is better
-        v = stats.verdict(p, ci)
-        verdict = {"better": "reproduced", "worse": "contradicted", "inconclusive": "inconclusive"}.get(v, "n/a")
+        verdict = CLAIM_VERDICTS.get(stats.verdict(p, ci), "n/a")
         # The paper's size of the effect, if the claim states one: x solves within `x_within`
         # episodes. The direction alone does not reproduce a claim about its size.
         within = claim.get("x_within")
@@ -396,7 +402,7 @@ def paper_comparison(groups, st, paper, out_dir):
               "| claim (paper) | measured here | verdict |", "|---|---|---|"]
     verdicts = {}
     for cid, claim in paper.get("claims", {}).items():
-        j = judge_claim(claim, groups, st)
+        j = judge_claim(claim, groups)
         verdicts[cid] = {"text": claim["text"], **{k: v for k, v in j.items() if k in ("verdict", "measured")}}
         lines.append(f"| {claim['text']} | {j['measured']} | **{j['verdict']}** |")
     text = "\n".join(lines) + "\n"
@@ -421,7 +427,7 @@ def make_report(root, out_dir=None, window=20, paper_path=None):
                      f"{sum(r.status == 'diverged' for r in runs)} diverged, "
                      f"{sum(r.status not in ('completed', 'diverged') for r in runs)} missing or unfinished. "
                      f"Final score: mean return over the last 100 training episodes (unshaped).", ""]
-    envs = [e for e in ENV_TITLES if e in groups] + [e for e in groups if e not in ENV_TITLES]
+    envs = env_order(groups)
     for env in envs:
         models = groups[env]
         st[env] = env_stats(env, models)

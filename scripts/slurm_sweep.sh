@@ -131,12 +131,12 @@ while :; do
   elapsed=$(( $(date +%s) - start ))
   msg=$(printf 'tasks: %d finished (%d failed), %d running, %d pending, %d total | elapsed %dm%02ds' \
     "$finished" "$failed" "$running" "$pending" "$n" $((elapsed / 60)) $((elapsed % 60)))
-  # The ETA follows the runs' own pace (scripts/sweep_eta.awk), with as many slots as tasks
-  # are running now (the cluster decides how many run at once).
-  eta=$(awk -F'\t' -v slots="$running" -f scripts/sweep_eta.awk "$tasks")
   state=${msg% | elapsed*}   # print when the counts change, else every 30 s
   if [ "$state" != "$last" ] || [ $((elapsed - last_print)) -ge 30 ]; then
-    case "$eta" in ''|*[!0-9]*) ;; *) msg="$msg | ETA ~$((eta / 60))m$((eta % 60))s" ;; esac
+    # The ETA follows the runs' own pace (scripts/sweep_eta.awk), with as many slots as tasks
+    # are running now (the cluster decides how many run at once).
+    eta=$(awk -F'\t' -v slots="$running" -v human=1 -f scripts/sweep_eta.awk "$tasks")
+    [ "$eta" != "?" ] && msg="$msg | ETA $eta"
     echo "[$(date +%H:%M:%S)] $msg"
     last=$state; last_print=$elapsed
   fi

@@ -72,6 +72,19 @@ def stratified_bootstrap_ci(tasks, stat, rng, n_boot=N_BOOT):
     return _ci(samples)
 
 
+def std_ratio_ci(x, y, rng, n_boot=N_BOOT):
+    """95% bootstrap CI of std(X) / std(Y) over runs (sample standard deviations)."""
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    samples = []
+    for _ in range(n_boot):
+        bx = x[rng.integers(0, len(x), len(x))]
+        by = y[rng.integers(0, len(y), len(y))]
+        sdy = np.std(by, ddof=1) if len(by) > 1 else math.nan
+        samples.append(np.std(bx, ddof=1) / sdy if sdy > 0 else math.nan)
+    return _ci(samples)
+
+
 def prob_improvement_one(x, y):
     """P(X > Y) for one task: mean over all pairs of [x > y] + 0.5 [x == y]."""
     x = np.asarray(x, dtype=float)[:, None]

@@ -2,7 +2,9 @@
 # and scripts/slurm_sweep.sh: 0 when every run has finished, "?" while no unfinished run has a
 # measured pace yet.
 #
-#   awk -F'\t' -v slots=N -f scripts/sweep_eta.awk  <  the plan.tsv lines of the jobs to do
+#   awk -F'\t' -v slots=N [-v human=1] -f scripts/sweep_eta.awk  <  plan.tsv lines of the
+#                                                                   jobs to do
+# human=1 prints "~1h05m" / "~7m03s" / "?" instead of seconds.
 #
 # Columns used (chdqn sweep plan documents them): 3 env, 6 est_steps, 8 run_dirs (comma
 # separated), 9 budget_episodes. A job is a population: its seeds train in lockstep, so it ends
@@ -60,8 +62,14 @@ function finished(dir,    line, done) {
     pace_all += pace; ratio_all += proj / est[NR]; n_all++
   }
 }
+function show(seconds) {
+  if (!human) return sprintf("%d", seconds + 0.5)
+  seconds = int(seconds + 0.5)
+  if (seconds >= 3600) return sprintf("~%dh%02dm", int(seconds / 3600), int(seconds % 3600 / 60))
+  return sprintf("~%dm%02ds", int(seconds / 60), seconds % 60)
+}
 END {
-  if (unfinished == 0) { print 0; exit }
+  if (unfinished == 0) { print show(0); exit }
   if (n_all == 0) { print "?"; exit }
   total = 0; longest = 0
   for (j = 1; j <= NR; j++) {
@@ -78,5 +86,5 @@ END {
   if (slots < 1) slots = 1
   eta = total / slots
   if (longest > eta) eta = longest
-  printf "%d\n", eta + 0.5
+  print show(eta)
 }

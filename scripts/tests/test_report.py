@@ -214,8 +214,8 @@ def test_solve_faster_claim_checks_the_stated_size(sweep):
         json.dump(summary, open(path, "w"))
     groups = cr.group(cr.load_sweep(sweep))
     claim = {"env": "cartpole", "kind": "solve_faster", "x": "cheb4", "y": "mlp"}
-    assert report.judge_claim(claim, groups, None)["verdict"] == "reproduced"
-    assert report.judge_claim(dict(claim, x_within=50), groups, None)["verdict"] == "reproduced"
-    late = report.judge_claim(dict(claim, x_within=40), groups, None)
+    assert report.judge_claim(claim, groups)["verdict"] == "reproduced"
+    assert report.judge_claim(dict(claim, x_within=50), groups)["verdict"] == "reproduced"
+    late = report.judge_claim(dict(claim, x_within=40), groups)
     assert late["verdict"] == "direction reproduced; size not (1/2 cheb4 runs need more than 40 episodes)"
     assert "2/2 solved, mean 38 episodes" in late["measured"]

@@ -41,17 +41,6 @@ std::vector<std::string> split(const std::string& s) {
   return out;
 }
 
-std::string job_status(const SweepJob& job) {
-  bool all_final = true;
-  bool any_progress = false;
-  for (const auto& r : job.runs) {
-    const bool final = r.status == "completed" || r.status == "diverged";
-    all_final = all_final && final;
-    any_progress = any_progress || r.status != "pending";
-  }
-  return all_final ? "done" : any_progress ? "partial" : "pending";
-}
-
 int run_plan(SweepArgs a) {
   SweepPlan plan;
   try {
@@ -78,11 +67,11 @@ int run_plan(SweepArgs a) {
       dirs.push_back(r.run_dir);
     }
     if (a.format == "tsv") {
-      fmt::print("{}\t{}\t{}\t{}\t{}\t{}\t{}\t{}\t{}\n", job.id, job_status(job), job.env,
-                 job.model, fmt::join(seeds, ","), job.est_steps, job.config_path,
-                 fmt::join(dirs, ","), job.budget_episodes);
+      fmt::print("{}\t{}\t{}\t{}\t{}\t{}\t{}\t{}\t{}\n", job.id, job.status(), job.env, job.model,
+                 fmt::join(seeds, ","), job.est_steps, job.config_path, fmt::join(dirs, ","),
+                 job.budget_episodes);
     } else {
-      fmt::print("  {:<32} {:<8} seeds {:<12} <= {} steps/run\n", job.id, job_status(job),
+      fmt::print("  {:<32} {:<8} seeds {:<12} <= {} steps/run\n", job.id, job.status(),
                  fmt::format("{}", fmt::join(seeds, ",")), job.est_steps);
     }
   }

@@ -19,9 +19,14 @@
 namespace chdqn {
 namespace fs = std::filesystem;
 
-bool SweepJob::done() const {
-  return std::all_of(runs.begin(), runs.end(),
-                     [](const SweepRun& r) { return r.status == "completed"; });
+std::string SweepJob::status() const {
+  bool all_final = true;
+  bool any_progress = false;
+  for (const auto& r : runs) {
+    all_final = all_final && (r.status == "completed" || r.status == "diverged");
+    any_progress = any_progress || r.status != "pending";
+  }
+  return all_final ? "done" : any_progress ? "partial" : "pending";
 }
 
 namespace {

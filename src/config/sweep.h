@@ -39,7 +39,9 @@ struct SweepJob {
   std::string config_path;      // where write_job_configs puts its config
   int64_t est_steps = 0;        // upper bound of env steps per run (for ETA and load balancing)
   int64_t budget_episodes = 0;  // the runs' episode budget (0: a step budget only)
-  bool done() const;            // every run completed
+  // done: every run completed or diverged (nothing left to run); partial: some progress;
+  // pending: nothing started.
+  std::string status() const;
 };
 
 struct SweepPlan {

@@ -13,8 +13,8 @@ namespace chdqn {
 
 struct NetworkConfig {
   std::string model = "mlp";                // label used in run names and reports (mlp, cheb4, ...)
-  Basis basis = Basis::kNone;               // none | chebyshev | fourier
-  int degree = 4;                           // N for chebyshev / fourier (features T0..TN)
+  Basis basis = Basis::kNone;               // none | chebyshev | fourier | fourier_coupled
+  int degree = 4;                           // N of the basis (chebyshev: features T0..TN)
   std::vector<int> hidden = {64, 64};       // hidden layer widths (ReLU after each)
   std::string activation = "relu";          // only relu (the paper's)
   bool normalize_input = false;             // basis none: feed the normalised, clamped state

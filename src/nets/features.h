@@ -41,7 +41,9 @@ class ChebyshevLayerImpl : public torch::nn::Cloneable<ChebyshevLayerImpl> {
   void reset() override;
   // [..., D] with values in [-1, 1] -> [..., D * (N + 1)].
   torch::Tensor forward(const torch::Tensor& x);
-  int64_t output_dim(int64_t input_dim) const { return input_dim * (options.degree() + 1); }
+  int64_t output_dim(int64_t input_dim) const {
+    return basis_feature_count(Basis::kChebyshev, input_dim, options.degree());
+  }
 
   ChebyshevLayerOptions options;
 };
@@ -59,7 +61,9 @@ class FourierLayerImpl : public torch::nn::Cloneable<FourierLayerImpl> {
   void reset() override;
   // [..., D] with values in [-1, 1] -> [..., D * (N + 1)], same layout as ChebyshevLayer.
   torch::Tensor forward(const torch::Tensor& x);
-  int64_t output_dim(int64_t input_dim) const { return input_dim * (options.degree() + 1); }
+  int64_t output_dim(int64_t input_dim) const {
+    return basis_feature_count(Basis::kFourier, input_dim, options.degree());
+  }
 
   FourierLayerOptions options;
   torch::Tensor frequencies;  // buffer [N + 1]: n * pi / 2

@@ -27,18 +27,15 @@ void QNetworkImpl::reset() {
     normalizer_ =
         register_module("normalizer", InputNormalizer(InputNormalizerOptions(o.low(), o.high())));
   }
-  feature_dim_ = o.obs_dim();
   if (o.basis() == Basis::kChebyshev) {
     chebyshev_ = register_module("chebyshev", ChebyshevLayer(o.degree()));
-    feature_dim_ = chebyshev_->output_dim(o.obs_dim());
   } else if (o.basis() == Basis::kFourier) {
     fourier_ = register_module("fourier", FourierLayer(o.degree()));
-    feature_dim_ = fourier_->output_dim(o.obs_dim());
   } else if (o.basis() == Basis::kFourierCoupled) {
     coupled_fourier_ =
         register_module("coupled_fourier", CoupledFourierLayer(o.obs_dim(), o.degree()));
-    feature_dim_ = coupled_fourier_->output_dim();
   }
+  feature_dim_ = basis_feature_count(o.basis(), o.obs_dim(), o.degree());
   layers_.clear();
   int64_t in = feature_dim_;
   std::vector<int64_t> sizes = o.hidden();
