@@ -27,7 +27,7 @@ done
 packages=(
   build-essential cmake git
   libtorch-dev libopenblas0-pthread
-  libyaml-cpp-dev libspdlog-dev libfmt-dev libcli11-dev nlohmann-json3-dev catch2
+  libyaml-cpp-dev libspdlog-dev libfmt-dev libcli11-dev nlohmann-json3-dev zlib1g-dev catch2
   python3 python3-numpy python3-matplotlib python3-pytest python3-torch
 )
 if [ "$slurm" = 1 ]; then
@@ -61,7 +61,7 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 
 # LibTorch calls libblas.so.3: make sure the alternative points at OpenBLAS, not the reference
-# BLAS (about 2x slower per DQN update; docs/performance.md).
+# BLAS (about 3.6x slower per DQN update; docs/performance.md).
 blas=$(readlink -f /usr/lib/x86_64-linux-gnu/libblas.so.3 2>/dev/null || true)
 case "$blas" in
   *openblas*) ;;

@@ -30,20 +30,25 @@ add_library(chdqn_core STATIC
   nets/param_table.cpp
   nets/flat_parameters.cpp
   core/files.cpp
+  core/dir_lock.cpp
   core/signals.cpp
   core/runtime.cpp
   dqn/config.cpp
+  dqn/resources.cpp
+  dqn/network_options.cpp
   dqn/flat_adam.cpp
   dqn/replay.cpp
   dqn/checkpoint.cpp
+  dqn/run_status.cpp
   dqn/run_files.cpp
   dqn/progress.cpp
+  dqn/run.cpp
   dqn/train.cpp
   dqn/bench.cpp)
 target_include_directories(chdqn_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(chdqn_core
   PUBLIC chdqn_envs chdqn_version torch fmt::fmt spdlog::spdlog
-  PRIVATE nlohmann_json::nlohmann_json chdqn_options ${CMAKE_DL_LIBS})
+  PRIVATE nlohmann_json::nlohmann_json ZLIB::ZLIB chdqn_options ${CMAKE_DL_LIBS})
 target_precompile_headers(chdqn_core PRIVATE <torch/torch.h>)
 
 # --- configuration: the only code that includes yaml-cpp -------------------------------------

@@ -11,7 +11,9 @@
 #include <nlohmann/json.hpp>
 
 #include "config/yaml_config.h"
-#include "dqn/trainer_impl.h"
+#include "dqn/dqn_state.h"
+#include "dqn/network_options.h"
+#include "dqn/train.h"
 #include "test_util.h"
 
 using namespace chdqn;
@@ -57,6 +59,7 @@ class CounterEnv {
   bool episode_over() const { return clock_.over(); }
   Obs observation() const { return {static_cast<float>(state_[0])}; }
   double height() const { return state_[0]; }
+  int num_actions() const { return 2; }
 
  private:
   State state_{};
@@ -78,9 +81,27 @@ RunConfig counter_config(const fs::path& out) {
   return c;
 }
 
-MemberSpec spec_of(const RunConfig& c) {
-  return MemberSpec{.config = c, .resolved_yaml = "", .fingerprint = "x"};
-}
+// Records what the run-management room would get from the algorithm.
+struct Recorder final : StepObserver {
+  std::vector<EpisodeEnd> episodes;
+  std::vector<std::string> diverged_because;
+  void diverged(int64_t /*k*/, const std::string& why) override { diverged_because.push_back(why); }
+  bool episode_ended(int64_t /*k*/, const EpisodeEnd& e) override {
+    episodes.push_back(e);
+    return true;
+  }
+};
+
+// The algorithm alone on a hand-made environment: no run folder, no files.
+template <class Env>
+struct Bare {
+  explicit Bare(const RunConfig& c) : dqn(c, {c.seed}) { dqn.start({0}); }
+  void steps(int n) {
+    for (int i = 0; i < n; ++i) dqn.step(recorder);
+  }
+  Dqn<Env> dqn;
+  Recorder recorder;
+};
 
 // The stored transitions 0..n-1 of member 0 as a batch.
 ReplayBatch stored(ReplayMemory& r, int64_t n) {
@@ -174,33 +195,33 @@ TEST_CASE("time limits: truncation bootstraps, termination does not", "[dqn][tim
   test::TempDir tmp;
   const double gamma = 0.99;
   SECTION("truncated at step 3, never terminated: y = r + gamma max Q-(s')") {
-    Trainer<CounterEnv<0, 3>> t({spec_of(counter_config(tmp.path()))}, {.quiet = true});
-    for (int i = 0; i < 3; ++i) t.iterate();
-    const ReplayBatch b = stored(t.replay(), 3);
+    Bare<CounterEnv<0, 3>> t(counter_config(tmp.path()));
+    t.steps(3);
+    const ReplayBatch b = stored(t.dqn.replay(), 3);
     CHECK_FALSE(b.terminated.any().item<bool>());
-    const auto y = t.td_targets(b);
+    const auto y = t.dqn.td_targets(b);
     torch::NoGradGuard no_grad;
-    const auto next_max = std::get<0>(t.target()->head(b.next_phi).max(2));
+    const auto next_max = std::get<0>(t.dqn.target()->head(b.next_phi).max(2));
     CHECK(torch::equal(y, b.reward + gamma * next_max));
     CHECK(y[0][2].item<float>() != 1.0F);
     CHECK(b.next_phi[0][2][0].item<float>() == 3.0F);  // the real final state, not a reset
   }
   SECTION("terminated on the time-limit step (both flags): y = r") {
-    Trainer<CounterEnv<3, 3>> t({spec_of(counter_config(tmp.path()))}, {.quiet = true});
-    for (int i = 0; i < 3; ++i) t.iterate();
-    const ReplayBatch b = stored(t.replay(), 3);
+    Bare<CounterEnv<3, 3>> t(counter_config(tmp.path()));
+    t.steps(3);
+    const ReplayBatch b = stored(t.dqn.replay(), 3);
     CHECK(b.terminated[0][2].item<bool>());
     CHECK_FALSE(b.terminated[0][1].item<bool>());
-    const auto y = t.td_targets(b);
+    const auto y = t.dqn.td_targets(b);
     CHECK(y[0][2].item<float>() == 1.0F);
     CHECK(y[0][1].item<float>() != 1.0F);
   }
   SECTION("terminated before the limit: y = r") {
-    Trainer<CounterEnv<2, 5>> t({spec_of(counter_config(tmp.path()))}, {.quiet = true});
-    for (int i = 0; i < 4; ++i) t.iterate();  // two episodes of 2 steps
-    const ReplayBatch b = stored(t.replay(), 4);
+    Bare<CounterEnv<2, 5>> t(counter_config(tmp.path()));
+    t.steps(4);  // two episodes of 2 steps
+    const ReplayBatch b = stored(t.dqn.replay(), 4);
     CHECK(torch::equal(b.terminated[0], torch::tensor({false, true, false, true})));
-    const auto y = t.td_targets(b);
+    const auto y = t.dqn.td_targets(b);
     CHECK(y[0][1].item<float>() == 1.0F);
     CHECK(y[0][3].item<float>() == 1.0F);
   }
@@ -212,24 +233,26 @@ TEST_CASE("reward shaping: stored rewards, logged returns", "[dqn][shaping]") {
   c.budget.steps = 4;
   SECTION("height_bonus: r + coef * h(s')") {
     c.reward_shaping = {.kind = ShapingKind::kHeightBonus, .coef = 0.5};
-    Trainer<CounterEnv<0, 4>> t({spec_of(c)}, {.quiet = true});
-    t.run();
-    const auto r = t.replay().reward()[0];
+    Bare<CounterEnv<0, 4>> t(c);
+    t.steps(4);
+    const auto r = t.dqn.replay().reward()[0];
     for (int i = 0; i < 4; ++i) CHECK(r[i].item<float>() == Approx(1.0 + 0.5 * (i + 1)));
-    const std::string curve = test::slurp(tmp.path() / "counter/curve.csv");
-    CHECK_THAT(curve, Catch::Contains("\n1,4,4,9,4,"));  // return 4 (unshaped), shaped 4 + 5
+    REQUIRE(t.recorder.episodes.size() == 1);
+    CHECK(t.recorder.episodes[0].ret == 4);         // the logged return is unshaped
+    CHECK(t.recorder.episodes[0].shaped_ret == 9);  // 4 + 0.5 (1 + 2 + 3 + 4)
+    CHECK(t.recorder.episodes[0].length == 4);
   }
   SECTION("potential: r + gamma Phi(s') - Phi(s), Phi(terminal) = 0") {
     c.reward_shaping = {.kind = ShapingKind::kPotential, .coef = 0.5};
-    Trainer<CounterEnv<4, 10>> t({spec_of(c)}, {.quiet = true});
-    t.run();
-    const auto r = t.replay().reward()[0];
+    Bare<CounterEnv<4, 10>> t(c);
+    t.steps(4);
+    const auto r = t.dqn.replay().reward()[0];
     for (int i = 0; i < 3; ++i) {
       CHECK(r[i].item<float>() == Approx(1.0 + 0.99 * 0.5 * (i + 1) - 0.5 * i));
     }
     CHECK(r[3].item<float>() == Approx(1.0 + 0.0 - 0.5 * 3));  // terminal: Phi(s') = 0
-    const std::string curve = test::slurp(tmp.path() / "counter/curve.csv");
-    CHECK_THAT(curve, Catch::Contains("\n1,4,4,"));
+    REQUIRE(t.recorder.episodes.size() == 1);
+    CHECK(t.recorder.episodes[0].ret == 4);
   }
 }
 
@@ -346,7 +369,7 @@ TEST_CASE("chdqn train: runs, refuses to clobber, and is skipped once complete",
                                "mean_q,clamp_fraction,wall_s\n"));
   const std::string before = test::slurp(dir / "curve.csv");
   CHECK(test::run_cli(args, &out) == 2);
-  CHECK_THAT(out, Catch::Contains("already holds a run; pass --resume"));
+  CHECK_THAT(out, Catch::Contains("already holds a run (completed); pass --resume"));
   CHECK(test::run_cli(args + " --resume", &out) == 0);
   CHECK_THAT(out, Catch::Contains("skipped (already completed)"));
   CHECK(test::slurp(dir / "curve.csv") == before);

@@ -10,7 +10,8 @@
 #include <torch/torch.h>
 #include <catch2/catch.hpp>
 
-#include "dqn/trainer.h"
+#include "dqn/network_options.h"
+#include "dqn/resources.h"
 #include "envs/registry.h"
 #include "nets/features.h"
 #include "nets/param_table.h"

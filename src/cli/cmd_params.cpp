@@ -5,7 +5,7 @@
 
 #include "cli/commands.h"
 #include "dqn/config.h"
-#include "dqn/train.h"
+#include "dqn/resources.h"
 #include "nets/param_table.h"
 
 namespace chdqn::cli {
@@ -47,8 +47,8 @@ Command add_params_command(CLI::App& app) {
                 cheb.network.basis = Basis::kChebyshev;
                 wide.network.match_chebyshev_parameters = true;
                 fmt::print("| {} | mlp_wide (N={}) | {} | {} | {} |\n", env, degree,
-                           matched_mlp_width(wide, degree), count_network_parameters(wide),
-                           count_network_parameters(cheb));
+                           matched_mlp_width(wide, degree), network_parameters(wide),
+                           network_parameters(cheb));
               }
             }
             return kExitOk;

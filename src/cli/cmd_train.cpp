@@ -1,9 +1,12 @@
 // chdqn train --config FILE [--set key.path=value ...] [--out DIR] [--seeds LIST] [--resume]
 //
 // Trains one run, or with --seeds a population of runs that differ only in their seed
-// (trained in lockstep in this process; each writes its own run folder). Exit: 0 completed,
-// 1 diverged or failed, 2 bad config / existing folder (nothing written), 3 interrupted by a
-// signal after checkpointing (rerun with --resume).
+// (trained in lockstep in this process; each writes its own run folder). Exit codes by phase
+// (dqn/train.h): 2 anything wrong before the first write - the config, the seeds, a run folder
+// that exists or is locked by another writer, a checkpoint that cannot be used, not enough
+// memory - and nothing is written; after it, 1 a run failed or diverged, 3 interrupted by a
+// signal after checkpointing (rerun with --resume); 0 every run completed.
+#include <algorithm>
 #include <cstdio>
 #include <sstream>
 
@@ -13,12 +16,15 @@
 #include "cli/commands.h"
 #include "config/yaml_config.h"
 #include "core/errors.h"
+#include "core/runtime.h"
+#include "dqn/resources.h"
 #include "dqn/train.h"
 
 namespace chdqn::cli {
 namespace {
 
-// "0,1,2", "0-9", "0-4,10" -> seeds.
+// "0,1,2", "0-9", "0-4,10" -> seeds (at most kMaxSeeds).
+constexpr uint64_t kMaxSeeds = 100000;
 std::vector<uint64_t> parse_seeds(const std::string& text) {
   std::vector<uint64_t> out;
   std::stringstream ss(text);
@@ -32,14 +38,38 @@ std::vector<uint64_t> parse_seeds(const std::string& text) {
         const uint64_t a = std::stoull(item.substr(0, dash));
         const uint64_t b = std::stoull(item.substr(dash + 1));
         if (b < a) throw std::invalid_argument("range");
+        if (b - a >= kMaxSeeds) {
+          throw ConfigError("--seeds", fmt::format("'{}' has {} seeds; at most {} per population",
+                                                   text, b - a + 1, kMaxSeeds));
+        }
         for (uint64_t s = a; s <= b; ++s) out.push_back(s);
       }
+    } catch (const ConfigError&) {
+      throw;
     } catch (const std::exception&) {
       throw ConfigError("--seeds", fmt::format("'{}' is not a seed list like 0,1,2 or 0-9", text));
+    }
+    if (out.size() > kMaxSeeds) {
+      throw ConfigError("--seeds", fmt::format("more than {} seeds in one population", kMaxSeeds));
     }
   }
   if (out.empty()) throw ConfigError("--seeds", "no seeds given");
   return out;
+}
+
+// The memory check of train(), early: refusing 100,000 seeds must not first build 100,000
+// resolved configs.
+void check_memory_for(const RunConfig& config, int64_t population) {
+  const MemoryEstimate e = estimate_memory(config);
+  std::string source;
+  const auto available = available_memory(&source);
+  if (available && e.total(population) > *available) {
+    throw BadInput(fmt::format(
+        "{} run{} of this config need about {} ({} per run) but only {} is available ({}); train "
+        "fewer seeds at once, or lower dqn.replay_capacity or network.hidden",
+        population, population == 1 ? "" : "s", format_bytes(e.total(population)),
+        format_bytes(e.per_member()), format_bytes(*available), source));
+  }
 }
 
 struct TrainArgs {
@@ -53,46 +83,45 @@ struct TrainArgs {
 };
 
 int run_train(const TrainArgs& a) {
+  // Phase 1: everything is checked before anything is written (exit 2).
   std::vector<MemberSpec> members;
+  TrainResult result;
   try {
+    if (a.resume && a.overwrite) {
+      throw ConfigError("--overwrite", "cannot be combined with --resume");
+    }
     std::vector<std::string> sets = a.sets;
     if (!a.out.empty()) sets.push_back("out_dir=" + a.out);
     const RunConfig base = load_run_config(a.config, sets);
-    if (a.seeds.empty()) {
-      members.push_back(make_member(base));
-    } else {
-      const auto seeds = parse_seeds(a.seeds);
-      if (seeds.size() > 1 && base.run_name.find("{seed}") == std::string::npos) {
-        throw ConfigError(
-            "run_name",
-            fmt::format("'{}' must contain {{seed}} to train several seeds", base.run_name),
-            a.config);
-      }
-      for (const uint64_t s : seeds) {
-        RunConfig c = base;
-        c.seed = s;
-        members.push_back(make_member(c));
-      }
+    const std::vector<uint64_t> seeds =
+        a.seeds.empty() ? std::vector<uint64_t>{base.seed} : parse_seeds(a.seeds);
+    if (seeds.size() > 1 && base.run_name.find("{seed}") == std::string::npos) {
+      throw ConfigError(
+          "run_name",
+          fmt::format("'{}' must contain {{seed}} to train several seeds", base.run_name),
+          a.config);
     }
-  } catch (const ConfigError& e) {
-    fmt::print(stderr, "chdqn train: config error: {}\n", e.what());
-    return kExitBadInput;
-  }
-
-  TrainResult result;
-  try {
+    check_memory_for(base, static_cast<int64_t>(seeds.size()));  // before building K members
+    for (const uint64_t s : seeds) {
+      RunConfig c = base;
+      c.seed = s;
+      members.push_back(make_member(c));
+    }
+    set_compute_threads(base.threads);  // process-wide, so here at the edge
     result = train(members,
                    TrainOptions{.resume = a.resume, .overwrite = a.overwrite, .quiet = a.quiet});
   } catch (const ConfigError& e) {
     fmt::print(stderr, "chdqn train: config error: {}\n", e.what());
     return kExitBadInput;
-  } catch (const std::runtime_error& e) {
+  } catch (const BadInput& e) {
     fmt::print(stderr, "chdqn train: error: {}\n", e.what());
     return kExitBadInput;
   }
+  // Phase 2 happened inside train(): each member's status says how it ended.
   for (const auto& m : result.members) {
-    std::string line = fmt::format("{}: {}", m.run_dir, to_string(m.status));
-    if (m.status != RunStatus::kSkipped) {
+    std::string line =
+        fmt::format("{}: {}", m.run_dir, m.skipped ? "skipped" : to_string(m.status));
+    if (!m.skipped) {
       line += fmt::format(", {} episodes, {} env steps, final score {:.2f}", m.episodes,
                           m.env_steps, m.final_score);
       if (m.final_eval) line += fmt::format(", greedy eval {:.2f}", *m.final_eval);
@@ -102,8 +131,12 @@ int run_train(const TrainArgs& a) {
     fmt::print("{}\n", line);
   }
   std::fflush(stdout);
+  if (result.failed()) return kExitProblem;
   if (result.interrupted()) return kExitInterrupted;
-  return result.all_completed() ? kExitOk : kExitProblem;
+  const bool ok = std::all_of(result.members.begin(), result.members.end(), [](const auto& m) {
+    return m.status == RunStatus::kCompleted || (m.skipped && is_done(m.status));
+  });
+  return ok ? kExitOk : kExitProblem;
 }
 
 }  // namespace

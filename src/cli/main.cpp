@@ -1,4 +1,5 @@
 // chdqn: the command line. `chdqn --help` lists the subcommands; each lives in cmd_<name>.cpp.
+#include <csignal>
 #include <cstdio>
 #include <exception>
 #include <string>
@@ -8,6 +9,7 @@
 
 #include "cli/commands.h"
 #include "core/runtime.h"
+#include "core/signals.h"
 #include "core/version.h"
 
 #include <spdlog/sinks/stdout_color_sinks.h>
@@ -15,7 +17,14 @@
 
 int main(int argc, char** argv) {
   using namespace chdqn::cli;
+  // Process-wide settings, once, here at the edge (nothing deeper changes them). The stop
+  // request comes first, before anything can be written: SIGINT/SIGTERM from now on end a
+  // training run with a checkpoint and exit 3.
+  chdqn::StopRequest::install();
+  std::signal(SIGXFSZ,
+              SIG_IGN);  // a file-size limit fails the write (a failed run), not the process
   chdqn::configure_allocator();
+  chdqn::install_torch_warning_filter();
   CLI::App app{"chdqn: Chebyshev-DQN (Yazdannik et al.) and its baselines, in C++/LibTorch"};
   app.set_version_flag("--version", std::string(chdqn::build_info().version) + " (" +
                                         chdqn::build_info().git_commit + ")");
@@ -39,8 +48,9 @@ int main(int argc, char** argv) {
     if (!c.app->parsed()) continue;
     try {
       return c.run();
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "chdqn %s: error: %s\n", c.app->get_name().c_str(), e.what());
+    } catch (const std::exception& e) {  // one line, never a raw LibTorch backtrace
+      std::fprintf(stderr, "chdqn %s: error: %s\n", c.app->get_name().c_str(),
+                   chdqn::one_line(e).c_str());
       return kExitProblem;
     }
   }

@@ -208,6 +208,7 @@ RunConfig from_tree(const YAML::Node& root, const TreeSource& src) {
 
   Section ev = top.sub("evaluation");
   ev.get("every_episodes", c.evaluation.every_episodes);
+  ev.get("every_steps", c.evaluation.every_steps);
   ev.get("episodes", c.evaluation.episodes);
   ev.done();
 
@@ -310,6 +311,7 @@ YAML::Node tree(const RunConfig& c, bool for_fingerprint) {
     r["budget"]["steps"] = c.budget.steps;
   }
   r["evaluation"]["every_episodes"] = c.evaluation.every_episodes;
+  r["evaluation"]["every_steps"] = c.evaluation.every_steps;
   r["evaluation"]["episodes"] = c.evaluation.episodes;
   if (!for_fingerprint) r["checkpoint"]["every_episodes"] = c.checkpoint.every_episodes;
   r["reward_shaping"]["kind"] = to_string(c.reward_shaping.kind);

@@ -33,17 +33,45 @@ void atomic_rename(const fs::path& from, const fs::path& to) {
   fsync_path(to.has_parent_path() ? to.parent_path() : fs::path("."));
 }
 
+void write_file_synced(const fs::path& path, const std::string& content) {
+  std::FILE* f = std::fopen(path.c_str(), "wb");
+  if (f == nullptr) io_error(path, "cannot create");
+  const bool ok = std::fwrite(content.data(), 1, content.size(), f) == content.size() &&
+                  std::fflush(f) == 0 && ::fsync(::fileno(f)) == 0;
+  int err = errno;
+  const bool closed = std::fclose(f) == 0;
+  if (ok && !closed) err = errno;
+  if (!ok || !closed) {
+    std::error_code ec;
+    fs::remove(path, ec);
+    errno = err;
+    io_error(path, "write failed");
+  }
+}
+
 void atomic_write(const fs::path& path, const std::string& content) {
   const fs::path tmp = path.string() + ".tmp";
-  {
-    std::FILE* f = std::fopen(tmp.c_str(), "wb");
-    if (f == nullptr) io_error(tmp, "cannot create");
-    const bool ok = std::fwrite(content.data(), 1, content.size(), f) == content.size() &&
-                    std::fflush(f) == 0 && ::fsync(::fileno(f)) == 0;
-    std::fclose(f);
-    if (!ok) io_error(tmp, "write failed");
+  write_file_synced(tmp, content);
+  try {
+    atomic_rename(tmp, path);
+  } catch (...) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw;
   }
-  atomic_rename(tmp, path);
+}
+
+void atomic_write_with(const fs::path& path, const std::function<void(const fs::path&)>& write) {
+  const fs::path tmp = path.string() + ".tmp";
+  try {
+    write(tmp);
+    fsync_path(tmp);
+    atomic_rename(tmp, path);
+  } catch (...) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw;
+  }
 }
 
 std::string read_file(const fs::path& path) {
@@ -56,8 +84,14 @@ std::string read_file(const fs::path& path) {
 
 CsvFile::CsvFile(const fs::path& path, const std::string& header, int64_t truncate_to)
     : path_(path) {
-  if (truncate_to >= 0 && fs::exists(path)) {
-    fs::resize_file(path, static_cast<std::uintmax_t>(truncate_to));
+  if (truncate_to >= 0) {
+    const auto size = fs::exists(path) ? static_cast<int64_t>(fs::file_size(path)) : 0;
+    if (size < truncate_to) {
+      throw std::runtime_error(
+          fmt::format("{}: {} bytes, but its checkpoint recorded {} (the file was cut or replaced)",
+                      path.string(), size, truncate_to));
+    }
+    if (fs::exists(path)) fs::resize_file(path, static_cast<std::uintmax_t>(truncate_to));
   }
   const bool fresh = !fs::exists(path) || fs::file_size(path) == 0;
   file_ = std::fopen(path.c_str(), "ab");

@@ -20,6 +20,7 @@ enum class Stream : std::uint64_t {
   kExploration = 3,
   kReplay = 4,
   kEvalReset = 5,
+  kEvalPoint = 6,  // fixed-step evaluation points: one substream per point
 };
 
 class Rng {
@@ -31,6 +32,12 @@ class Rng {
     for (auto& w : s_) w = splitmix64(x);
   }
   Rng(std::uint64_t seed, Stream stream) : Rng(seed, static_cast<std::uint64_t>(stream)) {}
+
+  // The index-th of a family of independent streams (e.g. one per evaluation point).
+  static Rng substream(std::uint64_t seed, Stream stream, std::uint64_t index) {
+    std::uint64_t x = index;
+    return Rng(seed ^ splitmix64(x), stream);
+  }
 
   std::uint64_t next() {
     const std::uint64_t result = rotl(s_[1] * 5, 7) * 9;

@@ -40,6 +40,19 @@ void configure_allocator() {
   mallopt(M_TOP_PAD, 64 << 20);
 }
 
+std::string one_line(const std::exception& e) {
+  std::string text;
+  if (const auto* c10 = dynamic_cast<const c10::Error*>(&e)) {
+    text = c10->what_without_backtrace();
+  } else if (dynamic_cast<const std::bad_alloc*>(&e) != nullptr) {
+    text = "out of memory (std::bad_alloc)";
+  } else {
+    text = e.what();
+  }
+  const auto nl = text.find('\n');
+  return nl == std::string::npos ? text : text.substr(0, nl);
+}
+
 void install_torch_warning_filter() {
   static FilteringWarningHandler handler;
   c10::Warning::set_warning_handler(&handler);

@@ -3,6 +3,7 @@
 // its thread count, and LibTorch's thread settings. Reported by `chdqn bench` and summary.json.
 #pragma once
 
+#include <exception>
 #include <string>
 
 namespace chdqn {
@@ -26,6 +27,10 @@ void configure_allocator();
 void set_compute_threads(int threads);
 
 RuntimeInfo runtime_info();
+
+// An exception as one line: LibTorch's c10::Error without its backtrace, std::bad_alloc as
+// "out of memory".
+std::string one_line(const std::exception& e);
 
 // Routes LibTorch warnings to spdlog, dropping the gradient-layout notice that the flat
 // parameter buffer (nets/flat_parameters.h) triggers by design. Idempotent.

@@ -20,6 +20,5 @@ void StopRequest::install() {
 
 bool StopRequest::requested() { return g_signal.load() != 0; }
 int StopRequest::signal_number() { return g_signal.load(); }
-void StopRequest::reset() { g_signal.store(0); }
 
 }  // namespace chdqn

@@ -7,11 +7,10 @@ namespace chdqn {
 
 class StopRequest {
  public:
-  // Installs handlers for SIGINT and SIGTERM (idempotent).
+  // Installs handlers for SIGINT and SIGTERM (idempotent). main() calls it first thing.
   static void install();
   static bool requested();
   static int signal_number();  // the signal received, 0 if none
-  static void reset();         // for tests
 };
 
 }  // namespace chdqn

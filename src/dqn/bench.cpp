@@ -4,13 +4,15 @@
 #include <chrono>
 
 #include <filesystem>
+#include <numeric>
 
 #include <fmt/format.h>
 
 #include <torch/torch.h>
 
+#include "dqn/dqn.h"
 #include "dqn/flat_adam.h"
-#include "dqn/trainer.h"
+#include "dqn/train.h"
 #include "envs/registry.h"
 
 namespace chdqn {
@@ -53,28 +55,29 @@ RunConfig bench_config(const std::string& env, const std::string& model,
   return c;
 }
 
-std::vector<MemberSpec> members_of(const RunConfig& c, int population) {
-  std::vector<MemberSpec> out;
-  for (int k = 0; k < population; ++k) {
-    RunConfig m = c;
-    m.seed = static_cast<uint64_t>(k);
-    out.push_back(MemberSpec{.config = m, .resolved_yaml = "", .fingerprint = ""});
-  }
-  return out;
-}
+// Steps a population with no run around it: every episode end continues.
+class Continue final : public StepObserver {
+  void diverged(int64_t /*k*/, const std::string& /*why*/) override {}
+  bool episode_ended(int64_t /*k*/, const EpisodeEnd& /*e*/) override { return true; }
+};
 
 // Microseconds per population gradient step (sample + target forward + forward + backward +
-// Adam), after filling the replay memory with `learning_starts` env steps.
+// Adam), after filling the replay memory with 2,000 env steps.
 template <Environment E>
 double update_us(const RunConfig& c, int population, int reps) {
   RunConfig cfg = c;
-  cfg.dqn.learning_starts = 1 << 30;  // iterate() only collects
-  cfg.budget.steps = 1 << 30;
-  Trainer<E> t(members_of(cfg, population), TrainOptions{.quiet = true});
-  for (int i = 0; i < 2000; ++i) t.iterate();
-  for (int i = 0; i < 50; ++i) t.train_step();  // warm up
+  cfg.dqn.learning_starts = 1 << 30;  // step() only collects
+  std::vector<uint64_t> seeds;
+  for (int k = 0; k < population; ++k) seeds.push_back(static_cast<uint64_t>(k));
+  Dqn<E> dqn(cfg, seeds);
+  std::vector<int64_t> all(seeds.size());
+  std::iota(all.begin(), all.end(), 0);
+  dqn.start(all);
+  Continue observer;
+  for (int i = 0; i < 2000; ++i) dqn.step(observer);
+  for (int i = 0; i < 50; ++i) dqn.train_step();  // warm up
   const auto t0 = Clock::now();
-  for (int i = 0; i < reps; ++i) t.train_step();
+  for (int i = 0; i < reps; ++i) dqn.train_step();
   return seconds_since(t0) / reps * 1e6;
 }
 

@@ -1,10 +1,16 @@
 #include "dqn/checkpoint.h"
 
+#include <zlib.h>
+
+#include <algorithm>
+#include <array>
+#include <cstring>
+#include <sstream>
 #include <stdexcept>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <torch/torch.h>
-#include <nlohmann/json.hpp>
 
 #include "core/files.h"
 
@@ -14,170 +20,190 @@ using nlohmann::json;
 
 namespace {
 
-constexpr int kFormat = 1;
+constexpr int kFormat = 2;
+constexpr std::array<char, 8> kMagic = {'c', 'h', 'd', 'q', 'n', 'c', 'k', '2'};
+constexpr std::size_t kTrailer = 8 + 4 + kMagic.size();
 
-json to_json(const EpisodeAccumulator& e) {
-  return {{"ret", e.ret},           {"shaped_ret", e.shaped_ret}, {"length", e.length},
-          {"loss_sum", e.loss_sum}, {"loss_count", e.loss_count}, {"q_sum", e.q_sum},
-          {"q_count", e.q_count},   {"clamped", e.clamped},       {"entries", e.entries}};
+uint32_t crc32_of(const std::string& bytes) {
+  uLong crc = ::crc32(0L, Z_NULL, 0);
+  std::size_t done = 0;
+  while (done < bytes.size()) {  // zlib takes uInt lengths
+    const auto n = static_cast<uInt>(std::min<std::size_t>(bytes.size() - done, 1U << 30));
+    crc = ::crc32(crc, reinterpret_cast<const Bytef*>(bytes.data() + done), n);
+    done += n;
+  }
+  return static_cast<uint32_t>(crc);
 }
 
-EpisodeAccumulator episode_from_json(const json& j) {
-  return {j.at("ret"),   j.at("shaped_ret"), j.at("length"),  j.at("loss_sum"), j.at("loss_count"),
-          j.at("q_sum"), j.at("q_count"),    j.at("clamped"), j.at("entries")};
+template <class T>
+void put_le(std::string& out, T v) {
+  for (std::size_t i = 0; i < sizeof(T); ++i)
+    out.push_back(static_cast<char>((v >> (8 * i)) & 0xFF));
 }
 
-json meta_json(const MemberCheckpoint& c) {
-  json rng = json::array();
-  for (const auto& s : c.rng) rng.push_back(std::vector<uint64_t>(s.begin(), s.end()));
-  json h = {{"returns", c.history.returns},
-            {"best_avg", c.history.best_avg},
-            {"wall_s", c.history.wall_s},
-            {"last_eval_episode", c.history.last_eval_episode}};
-  h["solved_at_episode"] =
-      c.history.solved_at_episode ? json(*c.history.solved_at_episode) : json();
-  h["last_eval"] = c.history.last_eval ? json(*c.history.last_eval) : json();
-  return {{"format", kFormat},
-          {"fingerprint", c.fingerprint},
-          {"global_step", c.global_step},
-          {"gradient_updates", c.gradient_updates},
-          {"adam_steps", c.adam_steps},
-          {"replay_size", c.replay_size},
-          {"replay_position", c.replay_position},
-          {"rng", rng},
-          {"env_state", c.env_state},
-          {"env_elapsed", c.env_elapsed},
-          {"obs", c.obs},
-          {"phi", c.phi},
-          {"height", c.height},
-          {"episode", to_json(c.episode)},
-          {"history", h},
-          {"curve_bytes", c.curve_bytes},
-          {"eval_bytes", c.eval_bytes}};
+template <class T>
+T get_le(const char* p) {
+  T v = 0;
+  for (std::size_t i = 0; i < sizeof(T); ++i) {
+    v |= static_cast<T>(static_cast<unsigned char>(p[i])) << (8 * i);
+  }
+  return v;
+}
+
+[[noreturn]] void corrupt(const fs::path& file, const std::string& why) {
+  throw std::runtime_error(fmt::format("{}: corrupt checkpoint: {}", file.string(), why));
 }
 
 }  // namespace
 
-void save_checkpoint(const fs::path& run_dir, const MemberCheckpoint& c) {
+std::vector<std::string> StateRecord::names() const {
+  std::vector<std::string> out;
+  for (const auto& [k, v] : values_.items()) out.push_back(k);
+  for (const auto& [k, v] : tensors_) out.push_back(k);
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+void StateIO::field(std::string_view name, Rng& rng) {
+  if (out_ != nullptr) {
+    const Rng::State& s = rng.state();
+    out_->values()[std::string(name)] = std::vector<uint64_t>(s.begin(), s.end());
+    return;
+  }
+  const json& j = value(name);
+  std::vector<uint64_t> words;
+  try {
+    words = j.get<std::vector<uint64_t>>();
+  } catch (const json::exception&) {
+  }
+  if (words.size() != 4)
+    throw CheckpointMismatch("field '" + std::string(name) + "' is not an RNG state");
+  rng.set_state({words[0], words[1], words[2], words[3]});
+}
+
+void StateIO::tensor(std::string_view name, const torch::Tensor& live_view) {
+  const std::string key(name);
+  if (out_ != nullptr) {
+    out_->tensors()[key] = live_view.clone();
+    return;
+  }
+  const auto it = in_->tensors().find(key);
+  if (it == in_->tensors().end()) throw CheckpointMismatch("field '" + key + "' is missing");
+  const torch::Tensor& saved = it->second;
+  if (saved.sizes() != live_view.sizes() || saved.scalar_type() != live_view.scalar_type()) {
+    throw CheckpointMismatch(fmt::format("field '{}' has shape {} {}, this run needs {} {}", key,
+                                         saved.sizes(), c10::toString(saved.scalar_type()),
+                                         live_view.sizes(),
+                                         c10::toString(live_view.scalar_type())));
+  }
+  torch::NoGradGuard no_grad;
+  live_view.copy_(saved);
+  used_.push_back(key);
+}
+
+const json& StateIO::value(std::string_view name) {
+  const std::string key(name);
+  const auto it = in_->values().find(key);
+  if (it == in_->values().end()) throw CheckpointMismatch("field '" + key + "' is missing");
+  used_.push_back(key);
+  return *it;
+}
+
+void StateIO::finish_apply() const {
+  std::vector<std::string> extra;
+  for (const auto& name : in_->names()) {
+    if (std::find(used_.begin(), used_.end(), name) == used_.end()) extra.push_back(name);
+  }
+  if (!extra.empty()) {
+    throw CheckpointMismatch(
+        fmt::format("fields this run does not have: {}", fmt::join(extra, ", ")));
+  }
+}
+
+void save_checkpoint(const fs::path& run_dir, const StateRecord& record) {
   torch::serialize::OutputArchive archive;
-  archive.write("meta", c10::IValue(meta_json(c).dump()));
-  const auto put = [&](const char* key, const torch::Tensor& t) {
-    archive.write(key, t.contiguous());
-  };
-  put("policy", c.policy);
-  put("target", c.target);
-  put("adam_m", c.adam_m);
-  put("adam_v", c.adam_v);
-  put("replay_phi", c.replay_phi);
-  put("replay_next_phi", c.replay_next_phi);
-  put("replay_action", c.replay_action);
-  put("replay_reward", c.replay_reward);
-  put("replay_terminated", c.replay_terminated);
-  const fs::path tmp = run_dir / "checkpoint.pt.tmp";
-  archive.save_to(tmp.string());
-  fsync_path(tmp);
-  const fs::path cur = run_dir / "checkpoint.pt";
-  if (fs::exists(cur)) atomic_rename(cur, run_dir / "checkpoint.prev.pt");
-  atomic_rename(tmp, cur);
+  json meta = {{"format", kFormat}, {"values", record.values()}};
+  std::vector<std::string> tensor_names;
+  for (const auto& [name, t] : record.tensors()) tensor_names.push_back(name);
+  meta["tensors"] = tensor_names;
+  archive.write("meta", c10::IValue(meta.dump()));
+  for (const auto& [name, t] : record.tensors()) archive.write(name, t.contiguous());
+  std::ostringstream buffer;
+  archive.save_to(buffer);
+  std::string bytes = std::move(buffer).str();
+  const uint32_t crc = crc32_of(bytes);
+  const auto length = static_cast<uint64_t>(bytes.size());
+  put_le(bytes, length);
+  put_le(bytes, crc);
+  bytes.append(kMagic.data(), kMagic.size());
+
+  const fs::path cur = run_dir / kCheckpointFile;
+  const fs::path tmp = run_dir / (std::string(kCheckpointFile) + ".tmp");
+  write_file_synced(tmp, bytes);  // removes tmp itself on failure
+  try {
+    if (fs::exists(cur)) atomic_rename(cur, run_dir / kPreviousCheckpointFile);
+    atomic_rename(tmp, cur);
+  } catch (...) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw;
+  }
+}
+
+StateRecord load_checkpoint(const fs::path& file) {
+  std::string bytes;
+  try {
+    bytes = read_file(file);
+  } catch (const std::exception& e) {
+    corrupt(file, e.what());
+  }
+  if (bytes.size() < kTrailer ||
+      std::memcmp(bytes.data() + bytes.size() - kMagic.size(), kMagic.data(), kMagic.size()) != 0) {
+    corrupt(file, fmt::format("not a chdqn format-{} checkpoint, or cut short ({} bytes)", kFormat,
+                              bytes.size()));
+  }
+  const char* trailer = bytes.data() + bytes.size() - kTrailer;
+  const auto length = get_le<uint64_t>(trailer);
+  const auto crc = get_le<uint32_t>(trailer + 8);
+  if (length != bytes.size() - kTrailer) {
+    corrupt(file,
+            fmt::format("length {} does not match the file ({} bytes)", length, bytes.size()));
+  }
+  bytes.resize(length);
+  if (crc32_of(bytes) != crc) corrupt(file, "checksum mismatch (the file was damaged)");
+
+  StateRecord record;
+  try {
+    std::istringstream in(bytes);
+    torch::serialize::InputArchive archive;
+    archive.load_from(in);
+    c10::IValue meta_value;
+    if (!archive.try_read("meta", meta_value) || !meta_value.isString())
+      corrupt(file, "no meta record");
+    const json meta = json::parse(meta_value.toStringRef());
+    if (meta.at("format").get<int>() != kFormat) {
+      corrupt(file, fmt::format("format {} is not supported", meta.at("format").get<int>()));
+    }
+    record.values() = meta.at("values");
+    for (const auto& name : meta.at("tensors").get<std::vector<std::string>>()) {
+      torch::Tensor t;
+      archive.read(name, t);
+      record.tensors()[name] = t;
+    }
+  } catch (const c10::Error& e) {
+    corrupt(file, std::string(e.what_without_backtrace()).substr(0, 300));
+  } catch (const json::exception& e) {
+    corrupt(file, e.what());
+  }
+  return record;
 }
 
 std::vector<fs::path> checkpoint_files(const fs::path& run_dir) {
   std::vector<fs::path> out;
-  for (const char* name : {"checkpoint.pt", "checkpoint.prev.pt"}) {
+  for (const char* name : {kCheckpointFile, kPreviousCheckpointFile}) {
     if (fs::exists(run_dir / name)) out.push_back(run_dir / name);
   }
   return out;
-}
-
-namespace {
-
-json read_meta(torch::serialize::InputArchive& archive, const fs::path& file) {
-  c10::IValue meta;
-  if (!archive.try_read("meta", meta) || !meta.isString()) {
-    throw std::runtime_error(
-        fmt::format("{}: not a chdqn checkpoint (no meta record)", file.string()));
-  }
-  json j = json::parse(meta.toStringRef());
-  if (j.at("format").get<int>() != kFormat) {
-    throw std::runtime_error(fmt::format("{}: checkpoint format {} is not supported", file.string(),
-                                         j.at("format").get<int>()));
-  }
-  return j;
-}
-
-}  // namespace
-
-MemberCheckpoint load_checkpoint(const fs::path& file) {
-  try {
-    torch::serialize::InputArchive archive;
-    archive.load_from(file.string());
-    const json j = read_meta(archive, file);
-    MemberCheckpoint c;
-    c.fingerprint = j.at("fingerprint");
-    c.global_step = j.at("global_step");
-    c.gradient_updates = j.at("gradient_updates");
-    c.adam_steps = j.at("adam_steps");
-    c.replay_size = j.at("replay_size");
-    c.replay_position = j.at("replay_position");
-    for (std::size_t i = 0; i < c.rng.size(); ++i) {
-      const auto words = j.at("rng").at(i).get<std::vector<uint64_t>>();
-      if (words.size() != 4) throw std::runtime_error("bad rng state");
-      std::copy(words.begin(), words.end(), c.rng[i].begin());
-    }
-    c.env_state = j.at("env_state").get<std::vector<double>>();
-    c.env_elapsed = j.at("env_elapsed");
-    c.obs = j.at("obs").get<std::vector<float>>();
-    c.phi = j.at("phi").get<std::vector<float>>();
-    c.height = j.at("height");
-    c.episode = episode_from_json(j.at("episode"));
-    const json& h = j.at("history");
-    c.history.returns = h.at("returns").get<std::vector<double>>();
-    c.history.best_avg = h.at("best_avg");
-    c.history.wall_s = h.at("wall_s");
-    c.history.last_eval_episode = h.at("last_eval_episode");
-    if (!h.at("solved_at_episode").is_null())
-      c.history.solved_at_episode = h.at("solved_at_episode").get<int64_t>();
-    if (!h.at("last_eval").is_null()) c.history.last_eval = h.at("last_eval").get<double>();
-    c.curve_bytes = j.at("curve_bytes");
-    c.eval_bytes = j.at("eval_bytes");
-    const auto get = [&](const char* key) {
-      torch::Tensor t;
-      archive.read(key, t);
-      return t;
-    };
-    c.policy = get("policy");
-    c.target = get("target");
-    c.adam_m = get("adam_m");
-    c.adam_v = get("adam_v");
-    c.replay_phi = get("replay_phi");
-    c.replay_next_phi = get("replay_next_phi");
-    c.replay_action = get("replay_action");
-    c.replay_reward = get("replay_reward");
-    c.replay_terminated = get("replay_terminated");
-    return c;
-  } catch (const std::runtime_error& e) {
-    const std::string what = e.what();
-    if (what.rfind(file.string(), 0) == 0) throw;
-    throw std::runtime_error(
-        fmt::format("{}: corrupt checkpoint: {}", file.string(), what.substr(0, 300)));
-  } catch (const std::exception& e) {
-    throw std::runtime_error(fmt::format("{}: corrupt checkpoint: {}", file.string(),
-                                         std::string(e.what()).substr(0, 300)));
-  }
-}
-
-CheckpointInfo checkpoint_info(const fs::path& file) {
-  try {
-    torch::serialize::InputArchive archive;
-    archive.load_from(file.string());
-    const json meta = read_meta(archive, file);
-    return {meta.at("global_step").get<int64_t>(), meta.at("fingerprint").get<std::string>()};
-  } catch (const std::exception& e) {
-    const std::string what = e.what();
-    if (what.rfind(file.string(), 0) == 0) throw;
-    throw std::runtime_error(
-        fmt::format("{}: corrupt checkpoint: {}", file.string(), what.substr(0, 300)));
-  }
 }
 
 }  // namespace chdqn

@@ -1,83 +1,132 @@
-// A member's checkpoint: everything needed to continue its run exactly where it stopped -
-// policy and target weights, Adam state, replay memory, every RNG state, the environment's
-// state, the current episode's accumulators, the episode history, and how many bytes of
-// curve.csv / eval.csv belong to it (so rows written after it are cut on resume).
+// Checkpoints: everything a population member needs to continue its run exactly where it
+// stopped, as one record of named fields, written to <run>/checkpoint.pt with a checksum.
 //
-// One file per member (<run>/checkpoint.pt, a LibTorch archive). The previous checkpoint is
-// kept as checkpoint.prev.pt until the next one is complete, so a population whose members
-// were not all saved before a SIGKILL can still resume from the step they all share.
+// The fields are listed once, in the code that owns them: the algorithm lists its state
+// (weights, Adam moments, replay memory, RNG streams, environment, current episode) in
+// Dqn<Env>::visit_state, the run-management room lists its own (episode history, evaluation
+// stream, CSV byte counts) in PopulationRun. Both list them through a `StateIO`, which either
+// captures the live values into a record or applies a record to the live values - so capture,
+// apply and serialisation all come from that one list, and a record with a field missing,
+// extra, of the wrong type or of the wrong shape is refused by name.
+//
+// File format (version 2): a LibTorch archive (the record's tensors, plus its other fields as
+// JSON) followed by a 20-byte trailer: the archive's length (8 bytes, little endian), its
+// CRC-32 (4 bytes) and the magic "chdqnck2". The checksum is verified before anything is
+// parsed, so a torn write or flipped bytes are caught by name. The previous checkpoint is kept
+// as checkpoint.prev.pt until the next one is complete; a bad latest checkpoint falls back to it.
 #pragma once
 
-#include <array>
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <torch/types.h>
+#include <nlohmann/json.hpp>
 
 #include "core/rng.h"
 
 namespace chdqn {
 
-// Running statistics of the current (unfinished) episode.
-struct EpisodeAccumulator {
-  double ret = 0;         // environment return
-  double shaped_ret = 0;  // training return (with reward shaping)
-  int64_t length = 0;
-  double loss_sum = 0;
-  int64_t loss_count = 0;
-  double q_sum = 0;
-  int64_t q_count = 0;
-  int64_t clamped = 0;  // observation entries the normaliser clamped
-  int64_t entries = 0;  // observation entries seen
+// A checkpoint's content: named scalars, lists and strings (JSON) and named tensors.
+class StateRecord {
+ public:
+  nlohmann::json& values() { return values_; }
+  const nlohmann::json& values() const { return values_; }
+  std::map<std::string, torch::Tensor>& tensors() { return tensors_; }
+  const std::map<std::string, torch::Tensor>& tensors() const { return tensors_; }
+  // Every field name in the record (values and tensors), sorted.
+  std::vector<std::string> names() const;
+
+ private:
+  nlohmann::json values_ = nlohmann::json::object();
+  std::map<std::string, torch::Tensor> tensors_;
 };
 
-// Per-member history and counters (also what summary.json is made from).
-struct MemberHistory {
-  std::vector<double> returns;  // environment return of every finished episode
-  double best_avg = -1e300;     // best mean over solve.window consecutive episodes
-  std::optional<int64_t> solved_at_episode;
-  std::optional<double> last_eval;
-  int64_t last_eval_episode = -1;  // training episodes done when last_eval ran
-  double wall_s = 0;               // training wall time before this session
+// Raised for a record that does not fit the state it is applied to.
+class CheckpointMismatch : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
 };
 
-struct MemberCheckpoint {
-  std::string fingerprint;  // resolved config without budget and paths
-  int64_t global_step = 0;  // env steps taken (shared by the population)
-  int64_t gradient_updates = 0;
-  int64_t adam_steps = 0;
-  torch::Tensor policy, target, adam_m, adam_v;  // [P]
-  int64_t replay_size = 0, replay_position = 0;
-  torch::Tensor replay_phi, replay_next_phi, replay_action, replay_reward, replay_terminated;
-  std::array<Rng::State, 4> rng{};  // env reset, exploration, replay, eval
-  std::vector<double> env_state;
-  int64_t env_elapsed = 0;
-  std::vector<float> obs;  // current observation
-  std::vector<float> phi;  // its features
-  double height = 0;       // env height at the current state (reward shaping)
-  EpisodeAccumulator episode;
-  MemberHistory history;
-  int64_t curve_bytes = 0, eval_bytes = 0;
+// One list of fields, two directions: capture (live -> record) or apply (record -> live).
+class StateIO {
+ public:
+  static StateIO capture(StateRecord& out) { return StateIO(&out, nullptr); }
+  static StateIO apply(const StateRecord& in) { return StateIO(nullptr, &in); }
+  bool applying() const { return in_ != nullptr; }
+
+  // A plain value: int64_t, double, bool, std::string, std::vector<double|float|int64_t>, or
+  // std::optional of a scalar.
+  template <class T>
+  void field(std::string_view name, T& live) {
+    if (out_ != nullptr) {
+      put(name, live);
+    } else {
+      live = get<T>(name);
+    }
+  }
+  void field(std::string_view name, Rng& rng);
+  // A live tensor view: captured as a copy, applied by copying into the view (same shape).
+  void tensor(std::string_view name, const torch::Tensor& live_view);
+
+  // After apply: throws CheckpointMismatch naming the record's fields nobody asked for.
+  void finish_apply() const;
+
+ private:
+  StateIO(StateRecord* out, const StateRecord* in) : out_(out), in_(in) {}
+  template <class T>
+  void put(std::string_view name, const T& v) {
+    out_->values()[std::string(name)] = optional_json(v);
+  }
+  template <class T>
+  T get(std::string_view name) {
+    const nlohmann::json& j = value(name);
+    try {
+      if constexpr (is_optional<T>::value) {
+        return j.is_null() ? T{} : T(j.get<typename T::value_type>());
+      } else {
+        return j.get<T>();
+      }
+    } catch (const nlohmann::json::exception&) {
+      throw CheckpointMismatch("field '" + std::string(name) + "' has the wrong type");
+    }
+  }
+  const nlohmann::json& value(std::string_view name);
+  template <class T>
+  struct is_optional : std::false_type {};
+  template <class T>
+  struct is_optional<std::optional<T>> : std::true_type {};
+  template <class T>
+  static nlohmann::json optional_json(const T& v) {
+    if constexpr (is_optional<T>::value) {
+      return v ? nlohmann::json(*v) : nlohmann::json();
+    } else {
+      return nlohmann::json(v);
+    }
+  }
+
+  StateRecord* out_;
+  const StateRecord* in_;
+  std::vector<std::string> used_;
 };
 
-// Atomic: writes checkpoint.pt.tmp, fsyncs, rotates checkpoint.pt -> checkpoint.prev.pt,
-// renames the new one into place.
-void save_checkpoint(const std::filesystem::path& run_dir, const MemberCheckpoint& c);
+inline constexpr const char* kCheckpointFile = "checkpoint.pt";
+inline constexpr const char* kPreviousCheckpointFile = "checkpoint.prev.pt";
+
+// Writes <run_dir>/checkpoint.pt atomically (a temporary, fsync, then checkpoint.pt ->
+// checkpoint.prev.pt and the temporary -> checkpoint.pt). On failure the temporary is removed,
+// the previous checkpoints are untouched, and std::runtime_error names the file.
+void save_checkpoint(const std::filesystem::path& run_dir, const StateRecord& record);
+
+// Reads and verifies a checkpoint; throws std::runtime_error "<file>: corrupt checkpoint: ..."
+// (torn, bad checksum, not a chdqn checkpoint, unsupported format).
+StateRecord load_checkpoint(const std::filesystem::path& file);
 
 // The checkpoint files of a run folder, newest first (checkpoint.pt, checkpoint.prev.pt).
 std::vector<std::filesystem::path> checkpoint_files(const std::filesystem::path& run_dir);
-
-// Reads a checkpoint; throws std::runtime_error naming the file if it is corrupt.
-MemberCheckpoint load_checkpoint(const std::filesystem::path& file);
-
-// Reads only the step and fingerprint of a checkpoint (throws like load_checkpoint).
-struct CheckpointInfo {
-  int64_t global_step = 0;
-  std::string fingerprint;
-};
-CheckpointInfo checkpoint_info(const std::filesystem::path& file);
 
 }  // namespace chdqn

@@ -203,6 +203,8 @@ void validate(const RunConfig& c) {
           "set budget.episodes or budget.steps (or both) > 0", "both 0");
   require(c.evaluation.every_episodes >= 0, "evaluation.every_episodes", "must be >= 0",
           c.evaluation.every_episodes);
+  require(c.evaluation.every_steps >= 0, "evaluation.every_steps", "must be >= 0",
+          c.evaluation.every_steps);
   require(c.evaluation.episodes >= 0, "evaluation.episodes", "must be >= 0", c.evaluation.episodes);
   require(c.checkpoint.every_episodes >= 0, "checkpoint.every_episodes", "must be >= 0",
           c.checkpoint.every_episodes);

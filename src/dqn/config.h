@@ -68,8 +68,10 @@ struct BudgetConfig {
 };
 
 struct EvaluationConfig {
-  int every_episodes = 0;  // run a greedy evaluation every K training episodes (0: only at end)
-  int episodes = 10;       // greedy (epsilon = 0) episodes per evaluation
+  int every_episodes = 0;   // run a greedy evaluation every K training episodes (0: only at end)
+  int64_t every_steps = 0;  // and at every multiple of this many env steps (0: off), each point
+                            //   on its own seeded stream (the same start states for every model)
+  int episodes = 10;        // greedy (epsilon = 0) episodes per evaluation
 
   bool operator==(const EvaluationConfig&) const = default;
 };

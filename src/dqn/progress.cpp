@@ -26,8 +26,8 @@ Progress::Progress(std::string label, bool quiet, double log_every_s)
 
 std::string Progress::format(const ProgressSnapshot& s) const {
   return fmt::format(
-      "[{}] ep {} | steps {} | avg100 {:.1f} | eps {:.3f} | {:.0f} steps/s{} | ETA {}", label_,
-      s.episodes, s.env_steps, s.avg_return, s.epsilon, s.steps_per_s,
+      "[{}] ep {} | steps {} | avg{} {:.1f} | eps {:.3f} | {:.0f} steps/s{} | ETA {}", label_,
+      s.episodes, s.env_steps, s.score_window, s.avg_return, s.epsilon, s.steps_per_s,
       s.members > 1 ? fmt::format(" x{}", s.members) : "", format_duration(s.eta_s));
 }
 

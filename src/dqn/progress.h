@@ -10,7 +10,8 @@ namespace chdqn {
 struct ProgressSnapshot {
   int64_t episodes = 0;   // completed training episodes (least advanced running member)
   int64_t env_steps = 0;  // env steps per member
-  double avg_return = 0;  // mean return of the last 100 episodes (mean over members)
+  double avg_return = 0;  // mean return of the last score_window episodes (over members)
+  int score_window = 100;
   double epsilon = 0;
   double steps_per_s = 0;  // env steps per second per member
   double eta_s = -1;       // estimated seconds to the budget; < 0 unknown

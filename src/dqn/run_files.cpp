@@ -61,7 +61,7 @@ std::string summary_json(const RunSummary& s) {
       {"solve_threshold", s.solve_threshold},
       {"solve_window", s.solve_window},
       {"solved_at_episode", opt_json(s.solved_at_episode)},
-      {"diverged_at_step", s.diverged_at_step >= 0 ? json(s.diverged_at_step) : json()},
+      {"diverged_at_step", opt_json(s.diverged_at_step)},
       {"versions",
        {{"chdqn", build_info().version},
         {"git_commit", build_info().git_commit},

@@ -1,14 +1,11 @@
-// What a run folder holds and the format of each file (docs/architecture.md lists them):
-//   config.yaml   resolved config            summary.json  status and final numbers
-//   curve.csv     one row per episode        model.pt      final policy network (K = 1)
-//   eval.csv      greedy evaluations         checkpoint.pt resumable state
+// The formats of the files in a run folder (their names: dqn/run_status.h; docs/architecture.md
+// lists them): curve.csv and eval.csv rows, and summary.json.
 #pragma once
 
 #include <cstdint>
 #include <optional>
 #include <string>
-
-#include "dqn/checkpoint.h"
+#include <vector>
 
 namespace chdqn {
 
@@ -45,7 +42,7 @@ std::string format_row(const EvalRow& r);
 
 // The contents of summary.json.
 struct RunSummary {
-  std::string status;  // completed | diverged | failed | interrupted
+  std::string status;  // dqn/run_status.h: completed | diverged | failed | interrupted
   std::string message;
   std::string env;
   std::string model;
@@ -66,7 +63,7 @@ struct RunSummary {
   double solve_threshold = 0;
   int solve_window = 100;
   std::optional<int64_t> solved_at_episode;
-  int64_t diverged_at_step = -1;
+  std::optional<int64_t> diverged_at_step;
 };
 std::string summary_json(const RunSummary& s);
 

@@ -1,111 +1,51 @@
-// train(): checks, grouping into populations, and dispatch to Trainer<Env> by env id.
+// train(): phase 1 (checks, locks, checkpoints, memory) and phase 2 (the populations), and the
+// dispatch from an env id to Dqn<Env>.
 #include "dqn/train.h"
 
 #include <algorithm>
 #include <filesystem>
 #include <map>
+#include <memory>
 #include <set>
 
 #include <fmt/format.h>
-#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
 
+#include "core/dir_lock.h"
 #include "core/errors.h"
-#include "dqn/trainer_impl.h"
+#include "dqn/dqn_state.h"
+#include "dqn/resources.h"
+#include "dqn/run.h"
 #include "envs/registry.h"
 
 namespace chdqn {
 namespace fs = std::filesystem;
 
-// The trainers of the registered environments are compiled here, once (bench.cpp uses them).
-template class Trainer<CartPole>;
-template class Trainer<MountainCar>;
-template class Trainer<Acrobot>;
-
-std::string to_string(RunStatus status) {
-  switch (status) {
-    case RunStatus::kCompleted:
-      return "completed";
-    case RunStatus::kDiverged:
-      return "diverged";
-    case RunStatus::kFailed:
-      return "failed";
-    case RunStatus::kInterrupted:
-      return "interrupted";
-    case RunStatus::kSkipped:
-      return "skipped";
-  }
-  return "?";
-}
+// The algorithm for the registered environments is compiled here, once.
+template class Dqn<CartPole>;
+template class Dqn<MountainCar>;
+template class Dqn<Acrobot>;
 
 bool TrainResult::interrupted() const {
   return std::any_of(members.begin(), members.end(),
                      [](const MemberResult& m) { return m.status == RunStatus::kInterrupted; });
 }
 
+bool TrainResult::failed() const {
+  return std::any_of(members.begin(), members.end(),
+                     [](const MemberResult& m) { return m.status == RunStatus::kFailed; });
+}
+
 bool TrainResult::all_completed() const {
-  return std::all_of(members.begin(), members.end(), [](const MemberResult& m) {
-    return m.status == RunStatus::kCompleted || m.status == RunStatus::kSkipped;
-  });
-}
-
-int64_t feature_dim(const RunConfig& config, int64_t obs_dim) {
-  return basis_feature_count(config.network.basis, obs_dim, config.network.degree);
+  return std::all_of(members.begin(), members.end(),
+                     [](const MemberResult& m) { return m.status == RunStatus::kCompleted; });
 }
 
 namespace {
 
-int64_t mlp_parameters(int64_t in, const std::vector<int64_t>& hidden, int64_t actions) {
-  int64_t n = 0;
-  for (const int64_t h : hidden) {
-    n += in * h + h;
-    in = h;
-  }
-  return n + in * actions + actions;
+fs::path run_dir(const MemberSpec& m) {
+  return fs::path(m.config.out_dir) / resolved_run_name(m.config);
 }
-
-}  // namespace
-
-int matched_mlp_width(const RunConfig& config, int degree) {
-  const EnvSpec& spec = env_spec(config.env);
-  const std::vector<int64_t> hidden(config.network.hidden.begin(), config.network.hidden.end());
-  const int64_t target = mlp_parameters(
-      basis_feature_count(Basis::kChebyshev, spec.obs_dim, degree), hidden, spec.num_actions);
-  int best = 1;
-  int64_t best_gap = std::numeric_limits<int64_t>::max();
-  for (int w = 1; w <= 8192; ++w) {
-    const std::vector<int64_t> wide(hidden.size(), w);
-    const int64_t gap = std::abs(mlp_parameters(spec.obs_dim, wide, spec.num_actions) - target);
-    if (gap < best_gap) {
-      best_gap = gap;
-      best = w;
-    }
-  }
-  return best;
-}
-
-QNetworkOptions network_options(const RunConfig& c, const EnvSpec& spec, int64_t population) {
-  QNetworkOptions o(spec.obs_dim, spec.num_actions);
-  std::vector<int64_t> hidden(c.network.hidden.begin(), c.network.hidden.end());
-  if (c.network.match_chebyshev_parameters) {
-    std::fill(hidden.begin(), hidden.end(), matched_mlp_width(c, c.network.degree));
-  }
-  o.hidden(hidden)
-      .basis(c.network.basis)
-      .degree(c.network.degree)
-      .normalize_input(c.network.normalize_input)
-      .population(population);
-  if (c.network.basis != Basis::kNone || c.network.normalize_input) {
-    o.low(c.normalizer.low).high(c.normalizer.high);
-  }
-  return o;
-}
-
-int64_t count_network_parameters(const RunConfig& config) {
-  QNetwork q(network_options(config, env_spec(config.env), 1));
-  return count_parameters(*q);
-}
-
-namespace {
 
 // Members of one population may differ only in their seed (which also names their folder).
 void check_population(const std::vector<MemberSpec>& members) {
@@ -118,9 +58,8 @@ void check_population(const std::vector<MemberSpec>& members) {
       throw ConfigError("seed",
                         fmt::format("seed {} appears twice in one population", m.config.seed));
     }
-    const fs::path dir = fs::path(m.config.out_dir) / resolved_run_name(m.config);
-    if (!dirs.insert(dir).second) {
-      throw ConfigError("run_name", fmt::format("two members write to {}", dir.string()));
+    if (!dirs.insert(run_dir(m)).second) {
+      throw ConfigError("run_name", fmt::format("two members write to {}", run_dir(m).string()));
     }
     RunConfig same_seed = m.config;
     same_seed.seed = members.front().config.seed;
@@ -131,111 +70,233 @@ void check_population(const std::vector<MemberSpec>& members) {
   }
 }
 
-bool has_files(const fs::path& dir) {
-  return fs::exists(dir) && fs::is_directory(dir) && !fs::is_empty(dir);
-}
-
-std::string summary_status(const fs::path& dir) {
-  const fs::path file = dir / "summary.json";
-  if (!fs::exists(file)) return "";
-  try {
-    return nlohmann::json::parse(read_file(file)).value("status", "");
-  } catch (const std::exception&) {
-    return "";
+void check_memory(const std::vector<MemberSpec>& members, bool resume) {
+  const RunConfig& c = members.front().config;
+  const MemoryEstimate e = estimate_memory(c);
+  const auto k = static_cast<int64_t>(members.size());
+  // Resuming holds every member's checkpoint (a copy of its replay rows) while restoring.
+  const int64_t need = e.total(k) + (resume ? k * e.replay_per_member : 0);
+  std::string source;
+  const auto available = available_memory(&source);
+  if (available && need > *available) {
+    throw BadInput(fmt::format(
+        "{} run{} of this config need about {} ({} per run: replay memory {}, networks {}; plus "
+        "{} for LibTorch and checkpoints) but only {} is available ({}); train fewer seeds at "
+        "once, or lower dqn.replay_capacity or network.hidden",
+        k, k == 1 ? "" : "s", format_bytes(need), format_bytes(e.per_member()),
+        format_bytes(e.replay_per_member), format_bytes(e.networks_per_member),
+        format_bytes(e.process + e.checkpoint_transient), format_bytes(*available), source));
   }
 }
 
-TrainResult run_population(const std::vector<MemberSpec>& members, const TrainOptions& options,
-                           int64_t resume_step) {
-  return visit_env(members.front().config.env, [&]<Environment E>() {
-    Trainer<E> trainer(members, options, resume_step);
-    return trainer.run();
+bool has_run_files(const fs::path& dir) {
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(dir, ec)) {
+    if (entry.path().filename() != DirLock::kFileName) return true;
+  }
+  return false;
+}
+
+int64_t record_step(const StateRecord& r) { return r.values().value("global_step", int64_t{-1}); }
+
+// The intact checkpoints of a run folder that fit the member, newest first; an unusable one
+// is reported if another can be used. Throws BadInput if there are checkpoints but none can
+// be used, if one was made with another config, or if the budget is already spent.
+std::vector<StateRecord> usable_checkpoints(const MemberSpec& m, const fs::path& dir) {
+  std::vector<StateRecord> out;
+  std::vector<std::string> problems;
+  for (const auto& file : checkpoint_files(dir)) {
+    StateRecord record;
+    try {
+      record = load_checkpoint(file);
+    } catch (const std::runtime_error& e) {
+      problems.emplace_back(e.what());
+      continue;
+    }
+    const auto& v = record.values();
+    if (!v.contains("fingerprint") || v.at("fingerprint") != m.fingerprint) {
+      throw BadInput(
+          fmt::format("{}: the checkpoint was made with a different config; resume with the run's "
+                      "config.yaml, or start over with --overwrite",
+                      file.string()));
+    }
+    const int64_t step = record_step(record);
+    const auto episodes =
+        static_cast<int64_t>(v.value("history.returns", nlohmann::json::array()).size());
+    const auto& budget = m.config.budget;
+    const bool steps_spent = budget.steps > 0 && budget.steps <= step;
+    if (steps_spent || (budget.episodes > 0 && budget.episodes <= episodes)) {
+      throw BadInput(fmt::format(
+          "{}: the checkpoint is at env step {} (episode {}), beyond the budget {}; resume with a "
+          "larger budget",
+          file.string(), step, episodes,
+          steps_spent ? fmt::format("budget.steps={}", budget.steps)
+                      : fmt::format("budget.episodes={}", budget.episodes)));
+    }
+    out.push_back(std::move(record));
+  }
+  if (out.empty() && !problems.empty()) {
+    throw BadInput(fmt::format("{}{}; no usable checkpoint: start over with --overwrite",
+                               problems.front(),
+                               problems.size() > 1 ? "; and " + problems.back() : ""));
+  }
+  for (const auto& p : problems) {
+    spdlog::warn("{}; resuming from {} (env step {})", p, (dir / kPreviousCheckpointFile).string(),
+                 record_step(out.front()));
+  }
+  return out;
+}
+
+std::unique_ptr<Population> make_population(const RunConfig& config,
+                                            const std::vector<uint64_t>& seeds) {
+  return visit_env(config.env, [&]<Environment E>() -> std::unique_ptr<Population> {
+    return std::make_unique<Dqn<E>>(config, seeds);
   });
+}
+
+struct Pending {
+  const MemberSpec* spec;
+  fs::path dir;
+  DirLock* lock;
+  std::vector<StateRecord> checkpoints;  // usable ones, newest first (none: a fresh start)
+  std::optional<StateRecord> chosen;
+  int64_t step() const { return chosen ? record_step(*chosen) : -1; }
+};
+
+// Groups members into populations that can step in lockstep. The members of a population
+// killed halfway through saving its checkpoints hold the new checkpoint or only the previous
+// one: the env step most members can resume from is chosen (the later one on ties), so they
+// resume together; the others resume from their newest checkpoint, grouped by step, and
+// members without a checkpoint start fresh together.
+std::vector<std::vector<Pending>> choose_groups(std::vector<Pending> pending) {
+  std::map<int64_t, int> count;
+  for (const auto& p : pending) {
+    for (const auto& r : p.checkpoints) ++count[record_step(r)];
+  }
+  int64_t shared = -1;
+  int best = 0;
+  for (const auto& [step, n] : count) {
+    if (n >= best) {
+      best = n;
+      shared = step;
+    }
+  }
+  std::map<int64_t, std::vector<Pending>> by_step;
+  for (auto& p : pending) {
+    auto it = std::find_if(p.checkpoints.begin(), p.checkpoints.end(),
+                           [&](const StateRecord& r) { return record_step(r) == shared; });
+    if (it == p.checkpoints.end()) it = p.checkpoints.begin();
+    if (it != p.checkpoints.end()) p.chosen = std::move(*it);
+    p.checkpoints.clear();
+    const int64_t step = p.step();
+    by_step[step].push_back(std::move(p));
+  }
+  std::vector<std::vector<Pending>> groups;
+  for (auto& [step, group] : by_step) groups.push_back(std::move(group));
+  std::stable_sort(groups.begin(), groups.end(),
+                   [](const auto& a, const auto& b) { return a.size() > b.size(); });
+  return groups;
 }
 
 }  // namespace
 
 TrainResult train(const std::vector<MemberSpec>& members, const TrainOptions& options) {
+  // ---- phase 1: check everything; nothing is written but the lock files.
   check_population(members);
+  check_memory(members, options.resume);
 
-  // Decide everything before writing anything.
-  std::vector<MemberResult> skipped;
-  std::vector<std::pair<const MemberSpec*, std::vector<int64_t>>> pending;  // member, ckpt steps
-  for (const MemberSpec& m : members) {
-    const fs::path dir = fs::path(m.config.out_dir) / resolved_run_name(m.config);
-    if (has_files(dir) && !options.resume && !options.overwrite) {
-      throw std::runtime_error(fmt::format(
-          "{} already holds a run; pass --resume to continue it or --overwrite to start over",
-          dir.string()));
+  std::vector<std::unique_ptr<DirLock>> locks;
+  std::vector<fs::path> created;  // folders this call made; removed again if phase 1 fails
+  struct CleanUp {
+    std::vector<std::unique_ptr<DirLock>>* locks;
+    std::vector<fs::path>* created;
+    bool armed = true;
+    ~CleanUp() {
+      if (!armed) return;
+      std::vector<fs::path> dirs;
+      for (const auto& l : *locks) dirs.push_back(l->dir());
+      locks->clear();
+      std::error_code ec;
+      for (const auto& d : dirs) {
+        if (std::find(created->begin(), created->end(), d) != created->end()) {
+          fs::remove(d / DirLock::kFileName, ec);
+        }
+      }
+      // Folders this call created, innermost first, if they are empty now.
+      std::vector<fs::path> made = *created;
+      std::sort(made.begin(), made.end(), [](const fs::path& a, const fs::path& b) {
+        return a.string().size() > b.string().size();
+      });
+      for (const auto& d : made) {
+        if (fs::is_directory(d, ec) && fs::is_empty(d, ec)) fs::remove(d, ec);
+      }
     }
-    if (options.resume && summary_status(dir) == "completed") {
-      skipped.push_back(MemberResult{
-          .run_dir = dir.string(), .status = RunStatus::kSkipped, .message = "already completed"});
+  } cleanup{&locks, &created};
+
+  TrainResult total;
+  std::vector<Pending> pending;
+  for (const MemberSpec& m : members) {
+    const fs::path dir = run_dir(m);
+    for (fs::path d = dir; !d.empty() && !fs::exists(d); d = d.parent_path()) {
+      created.push_back(d);  // the folders this call creates
+    }
+    std::string holder;
+    auto lock = DirLock::try_acquire(dir, &holder);
+    if (!lock) {
+      throw BadInput(fmt::format(
+          "{} is being written by another chdqn process ({}); wait for it to finish, or stop it",
+          dir.string(), holder));
+    }
+    locks.push_back(std::make_unique<DirLock>(std::move(*lock)));
+    const RunStatus status = read_run_status(dir);
+    if (has_run_files(dir) && !options.resume && !options.overwrite) {
+      throw BadInput(fmt::format(
+          "{} already holds a run ({}); pass --resume to continue it or --overwrite to start over",
+          dir.string(), to_string(status)));
+    }
+    if (options.resume && is_done(status)) {
+      total.members.push_back(MemberResult{.run_dir = dir.string(),
+                                           .status = status,
+                                           .skipped = true,
+                                           .message = "already " + to_string(status)});
       continue;
     }
-    std::vector<int64_t> steps;
-    if (options.resume) {
-      for (const auto& f : checkpoint_files(dir)) {
-        const CheckpointInfo info = checkpoint_info(f);
-        if (info.fingerprint != m.fingerprint) {
-          throw std::runtime_error(fmt::format(
-              "{}: the checkpoint was made with a different config; resume with the run's "
-              "config.yaml, or start over with --overwrite",
-              f.string()));
-        }
-        steps.push_back(info.global_step);
-      }
-    }
-    pending.emplace_back(&m, steps);
-  }
-  if (options.overwrite) {
-    for (const auto& [m, steps] : pending) {
-      const fs::path dir = fs::path(m->config.out_dir) / resolved_run_name(m->config);
-      if (!fs::exists(dir)) continue;
-      for (const auto& entry :
-           fs::directory_iterator(dir, fs::directory_options::skip_permission_denied)) {
-        fs::remove_all(entry.path());
-      }
-    }
+    Pending p{.spec = &m, .dir = dir, .lock = locks.back().get()};
+    if (options.resume) p.checkpoints = usable_checkpoints(m, dir);
+    pending.push_back(std::move(p));
   }
 
-  // Group into populations that can step in lockstep: the members sharing a checkpoint step
-  // resume together (the step most members share, the later one on ties); members without a
-  // checkpoint start fresh together.
-  TrainResult total;
-  total.members = skipped;
-  while (!pending.empty()) {
-    std::map<int64_t, int> count;
-    for (const auto& [m, steps] : pending) {
-      for (const int64_t s : steps) ++count[s];
+  std::vector<std::unique_ptr<PopulationRun>> runs;
+  for (auto& group : choose_groups(std::move(pending))) {
+    std::vector<PreparedMember> prepared;
+    std::vector<uint64_t> seeds;
+    for (auto& p : group) {
+      seeds.push_back(p.spec->config.seed);
+      prepared.push_back(PreparedMember{
+          .spec = *p.spec, .dir = p.dir, .lock = p.lock, .resume = std::move(p.chosen)});
     }
-    int64_t step = -1;
-    int best = 0;
-    for (const auto& [s, n] : count) {
-      if (n >= best) {
-        best = n;
-        step = s;
+    try {
+      runs.push_back(std::make_unique<PopulationRun>(
+          std::move(prepared), make_population(group.front().spec->config, seeds), options));
+    } catch (const CheckpointMismatch& e) {
+      throw BadInput(e.what());
+    } catch (const c10::Error& e) {
+      throw BadInput(e.what_without_backtrace());
+    }
+  }
+  cleanup.armed = false;
+
+  // ---- phase 2: write and train.
+  if (options.overwrite) {
+    for (const auto& lock : locks) {
+      for (const auto& entry : fs::directory_iterator(lock->dir())) {
+        if (entry.path().filename() != DirLock::kFileName) fs::remove_all(entry.path());
       }
     }
-    std::vector<MemberSpec> group;
-    std::vector<std::pair<const MemberSpec*, std::vector<int64_t>>> rest;
-    for (auto& entry : pending) {
-      const auto& steps = entry.second;
-      const bool in = step < 0 ? steps.empty() || count.empty()
-                               : std::find(steps.begin(), steps.end(), step) != steps.end();
-      if (in) {
-        group.push_back(*entry.first);
-      } else {
-        rest.push_back(entry);
-      }
-    }
-    if (group.empty()) {  // members whose checkpoints are not shared: start them fresh
-      for (auto& entry : rest) group.push_back(*entry.first);
-      rest.clear();
-      step = -1;
-    }
-    pending = std::move(rest);
-    const TrainResult r = run_population(group, options, step);
+  }
+  for (auto& run : runs) {
+    const TrainResult r = run->run();
+    run.reset();  // free its memory before the next population
     total.members.insert(total.members.end(), r.members.begin(), r.members.end());
     total.wall_s += r.wall_s;
     if (r.interrupted()) break;

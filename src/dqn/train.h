@@ -1,16 +1,28 @@
 // train(): the entry point of a training run, free of LibTorch and YAML so the command line
-// and tests can call it cheaply. It dispatches on the config's env id to Trainer<Env>
-// (trainer.h) and runs one population: K members that share a config except their seed (and
-// run folder), trained in lockstep, each with its own environment, replay memory, exploration
-// and RNG streams, and each writing its own run folder. K = 1 is an ordinary run.
+// and tests can call it cheaply. It runs populations: K members that share a config except
+// their seed (and run folder), trained in lockstep, each with its own environment, replay
+// memory, exploration and RNG streams, each writing its own run folder. K = 1 is an ordinary
+// run.
+//
+// Phases, which decide the exit code (docs/architecture.md):
+//   1. check  - everything that can be checked before the first write: the members form a
+//               population, each run folder is locked (a second writer is refused), the folder
+//               state fits the options (--resume / --overwrite), checkpoints are intact (a bad
+//               latest one falls back to the previous one) and fit the config and budget, and
+//               the memory the populations need is available. Any problem: BadInput / ConfigError
+//               (exit 2), nothing written.
+//   2. run    - from the first write on, a problem ends the affected members as `failed`
+//               (exit 1) and a signal as `interrupted` (exit 3); train() does not throw.
 #pragma once
 
 #include <cstdint>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "dqn/config.h"
+#include "dqn/run_status.h"
 
 namespace chdqn {
 
@@ -25,16 +37,19 @@ struct TrainOptions {
   bool resume = false;     // continue from checkpoints (start fresh where there is none)
   bool overwrite = false;  // start over in a run folder that already has files
   bool quiet = false;      // no progress output
-  std::string label;       // shown in progress lines (default: the first run's name)
 };
 
-enum class RunStatus { kCompleted, kDiverged, kFailed, kInterrupted, kSkipped };
-std::string to_string(RunStatus status);
+// Phase 1 found a problem with the input (a run folder, a checkpoint, the memory needed).
+class BadInput : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
 
 struct MemberResult {
   std::string run_dir;
-  RunStatus status = RunStatus::kCompleted;
-  std::string message;  // why it diverged / failed / was skipped
+  RunStatus status = RunStatus::kPending;
+  bool skipped = false;  // --resume found it done already
+  std::string message;   // why it diverged / failed / was skipped
   int64_t episodes = 0;
   int64_t env_steps = 0;
   double final_score = 0;  // mean return of the last score_window episodes
@@ -46,20 +61,11 @@ struct TrainResult {
   std::vector<MemberResult> members;
   double wall_s = 0;
   bool interrupted() const;
-  bool all_completed() const;  // completed or skipped (already complete)
+  bool failed() const;
+  bool all_completed() const;  // completed (or skipped because already completed)
 };
 
-// Trains the population. Throws ConfigError for members that cannot form one population, and
-// std::runtime_error for run folders that exist (without resume/overwrite) or checkpoints
-// that do not match; nothing is written before those checks pass.
+// Trains the members. Throws ConfigError or BadInput from phase 1 (nothing written).
 TrainResult train(const std::vector<MemberSpec>& members, const TrainOptions& options);
-
-// The hidden width of an MLP (all hidden layers equally wide, as many layers as
-// network.hidden) whose parameter count is closest to the Ch-DQN of `degree` with the
-// config's hidden sizes: the capacity-matched baseline (mlp_wide).
-int matched_mlp_width(const RunConfig& config, int degree);
-
-// Trainable parameters per member of the network a config builds.
-int64_t count_network_parameters(const RunConfig& config);
 
 }  // namespace chdqn

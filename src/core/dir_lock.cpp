@@ -1,0 +1,78 @@
+#include "core/dir_lock.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <stdexcept>
+#include <string>
+
+#include <fmt/format.h>
+
+namespace chdqn {
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string read_holder(int fd) {
+  char buf[32] = {};
+  const ssize_t n = ::pread(fd, buf, sizeof(buf) - 1, 0);
+  std::string pid = n > 0 ? std::string(buf, static_cast<std::size_t>(n)) : "";
+  while (!pid.empty() && (pid.back() == '\n' || pid.back() == ' ')) pid.pop_back();
+  if (pid.empty() || pid.find_first_not_of("0123456789") != std::string::npos) {
+    return "another process";
+  }
+  return "pid " + pid;
+}
+
+}  // namespace
+
+std::optional<DirLock> DirLock::try_acquire(const fs::path& dir, std::string* holder) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec)
+    throw std::runtime_error(
+        fmt::format("{}: cannot create folder: {}", dir.string(), ec.message()));
+  const fs::path file = dir / kFileName;
+  const int fd = ::open(file.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd < 0) {
+    throw std::runtime_error(
+        fmt::format("{}: cannot open lock file: {}", file.string(), std::strerror(errno)));
+  }
+  struct flock fl {};
+  fl.l_type = F_WRLCK;
+  fl.l_whence = SEEK_SET;
+  if (::fcntl(fd, F_OFD_SETLK, &fl) != 0) {
+    const int err = errno;
+    if (holder != nullptr) *holder = read_holder(fd);
+    ::close(fd);
+    if (err == EAGAIN || err == EACCES) return std::nullopt;
+    throw std::runtime_error(fmt::format("{}: cannot lock: {}", file.string(), std::strerror(err)));
+  }
+  const std::string pid = std::to_string(::getpid()) + "\n";
+  if (::ftruncate(fd, 0) != 0 || ::pwrite(fd, pid.data(), pid.size(), 0) < 0) {
+    // The lock is held; only the holder's pid for others' messages is missing.
+  }
+  return DirLock(dir, fd);
+}
+
+DirLock::DirLock(DirLock&& other) noexcept : dir_(std::move(other.dir_)), fd_(other.fd_) {
+  other.fd_ = -1;
+}
+
+DirLock& DirLock::operator=(DirLock&& other) noexcept {
+  if (this != &other) {
+    if (fd_ >= 0) ::close(fd_);
+    dir_ = std::move(other.dir_);
+    fd_ = other.fd_;
+    other.fd_ = -1;
+  }
+  return *this;
+}
+
+DirLock::~DirLock() {
+  if (fd_ >= 0) ::close(fd_);  // closing the description releases the lock
+}
+
+}  // namespace chdqn

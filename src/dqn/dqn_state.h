@@ -1,0 +1,132 @@
+// The parts of Dqn<Env> (dqn/dqn.h) that serve the run around the algorithm rather than the
+// algorithm itself: the list of a member's resumable state, greedy evaluation and model export.
+// Included by train.cpp, which instantiates Dqn for the registered environments, and by tests
+// that train on hand-made environments.
+#pragma once
+
+#include <numeric>
+
+#include "core/files.h"
+#include "dqn/checkpoint.h"
+#include "dqn/dqn.h"
+
+namespace chdqn {
+
+inline void visit_episode(StateIO& io, EpisodeStats& e) {
+  io.field("episode.ret", e.ret);
+  io.field("episode.shaped_ret", e.shaped_ret);
+  io.field("episode.length", e.length);
+  io.field("episode.loss_sum", e.loss_sum);
+  io.field("episode.loss_count", e.loss_count);
+  io.field("episode.q_sum", e.q_sum);
+  io.field("episode.q_count", e.q_count);
+  io.field("episode.clamped", e.clamped);
+  io.field("episode.entries", e.entries);
+}
+
+// Member k's state: everything the algorithm needs to continue it bit-exactly. The population-
+// wide counters (step, updates, replay cursor) are the same in every member's record.
+template <Environment Env>
+void Dqn<Env>::visit_state(int64_t k, StateIO& io) {
+  Agent& m = agents_[k];
+  const auto mismatch = [](const std::string& what) { throw CheckpointMismatch(what); };
+  io.field("global_step", global_step_);
+  io.field("gradient_updates", gradient_updates_);
+  int64_t adam_steps = adam_->steps();
+  io.field("adam.steps", adam_steps);
+  if (io.applying()) adam_->set_steps(adam_steps);
+  io.tensor("policy", policy_flat_->data()[k]);
+  io.tensor("target", target_flat_->data()[k]);
+  io.tensor("adam.exp_avg", adam_->exp_avg()[k]);
+  io.tensor("adam.exp_avg_sq", adam_->exp_avg_sq()[k]);
+
+  int64_t size = replay_.size();
+  int64_t position = replay_.position();
+  io.field("replay.size", size);
+  io.field("replay.position", position);
+  if (io.applying()) {
+    if (size < 0 || size > replay_.capacity() || position < 0 || position >= replay_.capacity()) {
+      mismatch(fmt::format("replay cursor {}/{} does not fit a capacity of {}", size, position,
+                           replay_.capacity()));
+    }
+    replay_.set_cursor(size, position);
+  }
+  io.tensor("replay.phi", replay_.phi()[k].narrow(0, 0, size));
+  io.tensor("replay.next_phi", replay_.next_phi()[k].narrow(0, 0, size));
+  io.tensor("replay.action", replay_.action()[k].narrow(0, 0, size));
+  io.tensor("replay.reward", replay_.reward()[k].narrow(0, 0, size));
+  io.tensor("replay.terminated", replay_.terminated()[k].narrow(0, 0, size));
+
+  io.field("rng.env_reset", m.reset_rng);
+  io.field("rng.exploration", m.explore_rng);
+  io.field("rng.replay", replay_rngs_[k]);
+
+  std::vector<double> env_state(m.env.state().begin(), m.env.state().end());
+  int64_t elapsed = m.env.elapsed_steps();
+  io.field("env.state", env_state);
+  io.field("env.elapsed", elapsed);
+  std::vector<float> obs(m.obs.begin(), m.obs.end());
+  io.field("obs", obs);
+  io.field("phi", m.phi);
+  io.field("height", m.height);
+  visit_episode(io, m.episode);
+  if (io.applying()) {
+    typename Env::State s{};
+    if (env_state.size() != s.size() || obs.size() != m.obs.size() ||
+        static_cast<int64_t>(m.phi.size()) != replay_.feature_dim()) {
+      mismatch("the environment state, observation or features have the wrong size");
+    }
+    std::copy(env_state.begin(), env_state.end(), s.begin());
+    m.env.set_state(s, static_cast<int>(elapsed));
+    std::copy(obs.begin(), obs.end(), m.obs.begin());
+    std::copy(m.phi.begin(), m.phi.end(), phi_batch_.data_ptr<float>() + k * replay_.feature_dim());
+  }
+}
+
+template <Environment Env>
+std::vector<double> Dqn<Env>::evaluate(int64_t k, int episodes, Rng& rng) {
+  torch::InferenceMode guard;
+  Agent& m = agents_[k];
+  torch::Tensor obs = torch::zeros({1, 1, kObsDim});
+  torch::Tensor phi_in = torch::zeros({k_, 1, replay_.feature_dim()});
+  std::vector<double> returns;
+  for (int i = 0; i < episodes; ++i) {
+    auto o = m.eval_env.reset(rng);
+    double ret = 0;
+    for (;;) {
+      std::copy_n(o.begin(), kObsDim, obs.data_ptr<float>());
+      phi_in[k].copy_(policy_->features(obs)[0]);
+      const torch::Tensor q = policy_->head(phi_in);  // [K, 1, A]
+      const int64_t a = q.size(2);
+      const float* qv = q.data_ptr<float>() + k * a;
+      const auto r = m.eval_env.step(static_cast<int>(std::max_element(qv, qv + a) - qv));
+      ret += r.reward;
+      o = r.obs;
+      if (r.terminated || r.truncated) break;
+    }
+    returns.push_back(ret);
+  }
+  return returns;
+}
+
+template <Environment Env>
+void Dqn<Env>::save_model(int64_t k, const std::filesystem::path& file) {
+  QNetwork single(network_options(config_, Env::kSpec, 1));
+  {
+    torch::NoGradGuard no_grad;
+    auto src = policy_->parameters();
+    auto dst = single->parameters();
+    for (std::size_t i = 0; i < src.size(); ++i) dst[i].copy_(src[i][k].unsqueeze(0));
+  }
+  atomic_write_with(file,
+                    [&](const std::filesystem::path& tmp) { torch::save(single, tmp.string()); });
+}
+
+template <Environment Env>
+PopulationFacts Dqn<Env>::facts() const {
+  return {.parameters_per_member = policy_->parameters_per_member(),
+          .feature_dim = replay_.feature_dim(),
+          .replay_bytes_per_member = replay_.bytes() / k_};
+}
+
+}  // namespace chdqn

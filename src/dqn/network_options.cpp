@@ -1,0 +1,28 @@
+#include "dqn/network_options.h"
+
+#include <torch/torch.h>
+
+#include "dqn/resources.h"
+#include "envs/registry.h"
+
+namespace chdqn {
+
+QNetworkOptions network_options(const RunConfig& c, const EnvSpec& spec, int64_t population) {
+  QNetworkOptions o(spec.obs_dim, spec.num_actions);
+  o.hidden(hidden_sizes(c))
+      .basis(c.network.basis)
+      .degree(c.network.degree)
+      .normalize_input(c.network.normalize_input)
+      .population(population);
+  if (c.network.basis != Basis::kNone || c.network.normalize_input) {
+    o.low(c.normalizer.low).high(c.normalizer.high);
+  }
+  return o;
+}
+
+int64_t count_network_parameters(const RunConfig& config) {
+  QNetwork q(network_options(config, env_spec(config.env), 1));
+  return count_parameters(*q);
+}
+
+}  // namespace chdqn

@@ -1,0 +1,150 @@
+#include "dqn/resources.h"
+
+#include <algorithm>
+#include <cstdlib>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "envs/registry.h"
+#include "nets/basis.h"
+
+namespace chdqn {
+
+int64_t feature_dim(const RunConfig& config, int64_t obs_dim) {
+  return basis_feature_count(config.network.basis, obs_dim, config.network.degree);
+}
+
+int64_t num_actions(const RunConfig& config) { return env_spec(config.env).num_actions; }
+
+namespace {
+
+// Saturating arithmetic: absurd sizes must give absurd estimates, not overflow.
+int64_t sat_mul(int64_t a, int64_t b) {
+  if (a == 0 || b == 0) return 0;
+  if (a > std::numeric_limits<int64_t>::max() / b) return std::numeric_limits<int64_t>::max();
+  return a * b;
+}
+int64_t sat_add(int64_t a, int64_t b) {
+  return a > std::numeric_limits<int64_t>::max() - b ? std::numeric_limits<int64_t>::max() : a + b;
+}
+
+int64_t mlp_parameters(int64_t in, const std::vector<int64_t>& hidden, int64_t actions) {
+  int64_t n = 0;
+  for (const int64_t h : hidden) {
+    n = sat_add(n, sat_add(sat_mul(in, h), h));
+    in = h;
+  }
+  return sat_add(n, sat_add(sat_mul(in, actions), actions));
+}
+
+}  // namespace
+
+int matched_mlp_width(const RunConfig& config, int degree) {
+  const int64_t obs_dim = env_spec(config.env).obs_dim;
+  const int64_t actions = num_actions(config);
+  const std::vector<int64_t> hidden(config.network.hidden.begin(), config.network.hidden.end());
+  const int64_t target =
+      mlp_parameters(basis_feature_count(Basis::kChebyshev, obs_dim, degree), hidden, actions);
+  int best = 1;
+  int64_t best_gap = std::numeric_limits<int64_t>::max();
+  for (int w = 1; w <= 8192; ++w) {
+    const std::vector<int64_t> wide(hidden.size(), w);
+    const int64_t gap = std::abs(mlp_parameters(obs_dim, wide, actions) - target);
+    if (gap < best_gap) {
+      best_gap = gap;
+      best = w;
+    }
+  }
+  return best;
+}
+
+std::vector<int64_t> hidden_sizes(const RunConfig& c) {
+  std::vector<int64_t> hidden(c.network.hidden.begin(), c.network.hidden.end());
+  if (c.network.match_chebyshev_parameters) {
+    std::fill(hidden.begin(), hidden.end(), matched_mlp_width(c, c.network.degree));
+  }
+  return hidden;
+}
+
+int64_t network_parameters(const RunConfig& c) {
+  return mlp_parameters(feature_dim(c, env_spec(c.env).obs_dim), hidden_sizes(c), num_actions(c));
+}
+
+MemoryEstimate estimate_memory(const RunConfig& c) {
+  constexpr int64_t kFloat = 4;
+  const int64_t f = feature_dim(c, env_spec(c.env).obs_dim);
+  const int64_t row = sat_add(sat_mul(2 * kFloat, f), 8 + 4 + 1);  // phi, phi', a, r, done
+  MemoryEstimate e;
+  e.replay_per_member = sat_mul(c.dqn.replay_capacity, row);
+  // Weights, target weights, gradients and two Adam moments (5 P floats), and the activations
+  // of a gradient step: the batch through every layer, forward and backward, policy and target
+  // (generously 8 copies of the widest layer sizes).
+  int64_t widths = f + num_actions(c);
+  for (const int64_t h : hidden_sizes(c)) widths = sat_add(widths, h);
+  e.networks_per_member = sat_add(sat_mul(5 * kFloat, network_parameters(c)),
+                                  sat_mul(sat_mul(8 * kFloat, c.dqn.batch_size), widths));
+  // Saving a checkpoint copies one member's replay rows, then serialises them (twice more).
+  e.checkpoint_transient = sat_mul(3, e.replay_per_member);
+  e.process = 256LL << 20;  // LibTorch's own ~170-200 MB resident set, and some slack
+  return e;
+}
+
+namespace {
+
+std::optional<int64_t> read_int(const std::string& file) {
+  std::ifstream in(file);
+  std::string text;
+  if (!(in >> text) || text == "max") return std::nullopt;
+  try {
+    return std::stoll(text);
+  } catch (const std::exception&) {
+    return std::nullopt;
+  }
+}
+
+}  // namespace
+
+std::optional<int64_t> available_memory(std::string* source) {
+  std::optional<int64_t> best;
+  std::string from;
+  std::ifstream meminfo("/proc/meminfo");
+  std::string key;
+  int64_t kb = 0;
+  std::string unit;
+  while (meminfo >> key >> kb >> unit) {
+    if (key == "MemAvailable:") {
+      best = kb * 1024;
+      from = "MemAvailable in /proc/meminfo";
+      break;
+    }
+  }
+  // cgroup v2: this process's group limit (e.g. a Slurm job's --mem) minus what it uses.
+  std::ifstream cg("/proc/self/cgroup");
+  std::string line;
+  while (std::getline(cg, line)) {
+    if (line.rfind("0::", 0) != 0) continue;
+    const std::string dir = "/sys/fs/cgroup" + line.substr(3);
+    const auto max = read_int(dir + "/memory.max");
+    const auto cur = read_int(dir + "/memory.current");
+    if (max && cur && (!best || *max - *cur < *best)) {
+      best = *max - *cur;
+      from = fmt::format("the cgroup limit {}/memory.max", dir);
+    }
+  }
+  if (source != nullptr) *source = from;
+  return best;
+}
+
+std::string format_bytes(int64_t bytes) {
+  const double b = static_cast<double>(bytes);
+  if (b >= 1e15) return fmt::format("{:.3g} PB", b / 1e15);
+  if (b >= 1e12) return fmt::format("{:.3g} TB", b / 1e12);
+  if (b >= 1e9) return fmt::format("{:.3g} GB", b / 1e9);
+  if (b >= 1e6) return fmt::format("{:.3g} MB", b / 1e6);
+  return fmt::format("{:.3g} KB", b / 1e3);
+}
+
+}  // namespace chdqn
