@@ -56,6 +56,7 @@ class CounterEnv {
   int elapsed_steps() const { return clock_.elapsed(); }
   bool episode_over() const { return clock_.over(); }
   Obs observation() const { return {static_cast<float>(state_[0])}; }
+  int num_actions() const { return kSpec.num_actions; }
   double height() const { return state_[0]; }
 
  private:

@@ -8,14 +8,6 @@
 namespace chdqn {
 namespace {
 
-// Python's `x**2` on floats calls libm pow(x, 2.0). GCC folds std::pow(x, 2.0) into x*x, which
-// differs from glibc's pow in the last bit for some x; calling through a volatile pointer keeps
-// the libm call.
-double py_square(double x) {
-  static double (*volatile const pow_fn)(double, double) = &::pow;
-  return pow_fn(x, 2.0);
-}
-
 // numpy's float32 trig kernel, one lane. Every `std::fma` here is a fused multiply-add in numpy
 // too (npyv_muladd_f32 on FMA3/AVX512 targets).
 float numpy_sincosf(float x, bool cosine) {
@@ -108,17 +100,17 @@ Aug dsdt(const Aug& y) {
   const double dtheta1 = y[2];
   const double dtheta2 = y[3];
 
-  const double d1 = m1 * py_square(lc1) +
-                    m2 * (py_square(l1) + py_square(lc2) + 2 * l1 * lc2 * std::cos(theta2)) + I1 +
-                    I2;
-  const double d2 = m2 * (py_square(lc2) + l1 * lc2 * std::cos(theta2)) + I2;
+  const double d1 =
+      m1 * python_square(lc1) +
+      m2 * (python_square(l1) + python_square(lc2) + 2 * l1 * lc2 * std::cos(theta2)) + I1 + I2;
+  const double d2 = m2 * (python_square(lc2) + l1 * lc2 * std::cos(theta2)) + I2;
   const double phi2 = m2 * lc2 * g * std::cos(theta1 + theta2 - pi / 2.0);
-  const double phi1 = -m2 * l1 * lc2 * py_square(dtheta2) * std::sin(theta2) -
+  const double phi1 = -m2 * l1 * lc2 * python_square(dtheta2) * std::sin(theta2) -
                       2 * m2 * l1 * lc2 * dtheta2 * dtheta1 * std::sin(theta2) +
                       (m1 * lc1 + m2 * l1) * g * std::cos(theta1 - pi / 2) + phi2;
   const double ddtheta2 =
-      (a + d2 / d1 * phi1 - m2 * l1 * lc2 * py_square(dtheta1) * std::sin(theta2) - phi2) /
-      (m2 * py_square(lc2) + I2 - py_square(d2) / d1);
+      (a + d2 / d1 * phi1 - m2 * l1 * lc2 * python_square(dtheta1) * std::sin(theta2) - phi2) /
+      (m2 * python_square(lc2) + I2 - python_square(d2) / d1);
   const double ddtheta1 = -(d2 * ddtheta2 + phi1) / d1;
   return {dtheta1, dtheta2, ddtheta1, ddtheta2, 0.0};
 }

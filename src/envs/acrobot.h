@@ -51,6 +51,12 @@ class Acrobot {
                                  .obs_high = kObsHigh,
                                  .reward_threshold = -100.0};
 
+  // Default input-normaliser bounds, exact: cos and sin in [-1, 1], the velocities clipped to
+  // +-4pi and +-9pi by the dynamics.
+  static constexpr std::array<double, 6> kNormalizerLow = {-1.0, -1.0,      -1.0,
+                                                           -1.0, -kMaxVel1, -kMaxVel2};
+  static constexpr std::array<double, 6> kNormalizerHigh = {1.0, 1.0, 1.0, 1.0, kMaxVel1, kMaxVel2};
+
   Obs reset(Rng& rng);
   StepResult<6> step(int action);
   // At elapsed_steps == 0 a state whose four values are float32-representable is treated as
@@ -61,6 +67,7 @@ class Acrobot {
   int elapsed_steps() const { return clock_.elapsed(); }
   bool episode_over() const { return clock_.over(); }
   Obs observation() const;
+  int num_actions() const { return kSpec.num_actions; }
 
   // Height of the tip above the pivot, -cos(theta1) - cos(theta2 + theta1), in [-2, 2].
   double height() const;

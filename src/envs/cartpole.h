@@ -45,6 +45,15 @@ class CartPole {
                                  .obs_high = kObsHigh,
                                  .reward_threshold = 475.0};
 
+  // Default input-normaliser bounds (docs/networks.md). x and theta: the termination
+  // thresholds, which the state passes by at most one step before the episode ends. The
+  // velocities are unbounded in Gymnasium: chosen scales (the Python reference's in
+  // ../shared/bench), clamped beyond; max |x_dot| = 1.92 and max |theta_dot| = 3.07 in the
+  // recorded Gymnasium trajectories.
+  static constexpr std::array<double, 4> kNormalizerLow = {-kXThreshold, -3.0, -kThetaThreshold,
+                                                           -3.5};
+  static constexpr std::array<double, 4> kNormalizerHigh = {kXThreshold, 3.0, kThetaThreshold, 3.5};
+
   Obs reset(Rng& rng);
   StepResult<4> step(int action);
   void set_state(const State& state, int elapsed_steps = 0);
@@ -53,6 +62,7 @@ class CartPole {
   int elapsed_steps() const { return clock_.elapsed(); }
   bool episode_over() const { return clock_.over(); }
   Obs observation() const;
+  int num_actions() const { return kSpec.num_actions; }
 
  private:
   State state_{};

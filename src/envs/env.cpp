@@ -8,6 +8,12 @@
 
 namespace chdqn {
 
+double python_square(double x) {
+  // GCC folds std::pow(x, 2.0) into x*x; calling through a volatile pointer keeps the libm call.
+  static double (*volatile const pow_fn)(double, double) = &::pow;
+  return pow_fn(x, 2.0);
+}
+
 void throw_bad_action(std::string_view env_id, int action, int num_actions) {
   throw std::out_of_range(
       fmt::format("{}: action {} is outside [0, {})", env_id, action, num_actions));

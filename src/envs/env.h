@@ -1,15 +1,16 @@
 // The environment contract: a spec (data), `reset(rng)`, `step(action)`, and state access.
 //
-// Environments are small concrete classes (cartpole.h, mountain_car.h, acrobot.h), each a line-
-// for-line port of Gymnasium's classic-control source, checked bit-exactly against trajectories
-// recorded from Gymnasium (tests/data/gymnasium/). The trainer is a template over the
-// `Environment` concept below; there is no virtual base class.
+// Environments are small concrete classes (cartpole.h, mountain_car.h, acrobot.h, pendulum.h),
+// each a line-for-line port of Gymnasium's classic-control source, checked bit-exactly against
+// trajectories recorded from Gymnasium (tests/data/gymnasium/). The trainer is a template over
+// the `Environment` concept below; there is no virtual base class. Every env class also holds
+// its default input-normaliser bounds as data (kNormalizerLow/High, docs/networks.md).
 //
 // Semantics shared by every environment (Gymnasium's, with the TimeLimit wrapper applied):
 //   * the internal state is float64; the observation is float32 of it, computed after the step;
 //   * `terminated` is decided on the float64 state; `truncated` is `elapsed >= max_episode_steps`,
 //     independent of `terminated` (both can be true on the same step);
-//   * stepping after the episode ended, an action outside [0, num_actions) or a non-finite state
+//   * stepping after the episode ended, an action outside [0, num_actions()) or a non-finite state
 //     throws (`std::logic_error` / `std::out_of_range` / `std::invalid_argument`).
 #pragma once
 
@@ -29,11 +30,13 @@ namespace chdqn {
 struct EnvSpec {
   std::string_view id;              // Gymnasium id, e.g. "CartPole-v1"
   int obs_dim;                      // length of the observation vector
-  int num_actions;                  // discrete actions 0 .. num_actions-1
+  int num_actions;                  // discrete actions 0 .. num_actions-1 (Pendulum: the default
+                                    // torque levels; an env instance says num_actions())
   int max_episode_steps;            // TimeLimit: truncated when elapsed >= this
   std::span<const float> obs_low;   // observation_space.low
   std::span<const float> obs_high;  // observation_space.high
-  double reward_threshold;          // Gymnasium's reward_threshold ("solved" level)
+  double reward_threshold;          // Gymnasium's reward_threshold ("solved" level; Pendulum:
+                                    // Gymnasium has none, see pendulum.h)
 };
 
 template <std::size_t D>
@@ -63,7 +66,21 @@ concept Environment = requires(E env, const E cenv, Rng& rng, int action,
   { cenv.elapsed_steps() } -> std::same_as<int>;
   { cenv.observation() } -> std::same_as<typename E::Obs>;
   { cenv.episode_over() } -> std::same_as<bool>;
+  // Discrete actions 0 .. num_actions()-1: kSpec.num_actions, except for an env whose actions
+  // are chosen at construction (Pendulum's torque levels; kSpec holds its default count).
+  { cenv.num_actions() } -> std::same_as<int>;
 };
+
+// Environments that expose a height (for reward shaping): MountainCar's track height at the
+// car, Acrobot's tip height.
+template <class E>
+concept HasHeight = requires(const E& e) {
+  { e.height() } -> std::convertible_to<double>;
+};
+
+// Python's `x**2` on a float: libm pow(x, 2.0), never folded into x*x (which differs from
+// glibc's pow in the last bit for some x). Acrobot and Pendulum square with it.
+double python_square(double x);
 
 // The step result of an environment type.
 template <Environment E>

@@ -39,6 +39,11 @@ class MountainCar {
                                  .obs_high = kObsHigh,
                                  .reward_threshold = -110.0};
 
+  // Default input-normaliser bounds: Gymnasium's exact observation bounds (the dynamics clip
+  // position and velocity to them), in float64.
+  static constexpr std::array<double, 2> kNormalizerLow = {kMinPosition, -kMaxSpeed};
+  static constexpr std::array<double, 2> kNormalizerHigh = {kMaxPosition, kMaxSpeed};
+
   Obs reset(Rng& rng);
   StepResult<2> step(int action);
   void set_state(const State& state, int elapsed_steps = 0);
@@ -47,6 +52,7 @@ class MountainCar {
   int elapsed_steps() const { return clock_.elapsed(); }
   bool episode_over() const { return clock_.over(); }
   Obs observation() const;
+  int num_actions() const { return kSpec.num_actions; }
 
   // Height of the track at the car, Gymnasium's `_height`: sin(3 * position) * 0.45 + 0.55.
   double height() const;
