@@ -15,6 +15,7 @@ add_library(chdqn_envs STATIC
   envs/cartpole.cpp
   envs/mountain_car.cpp
   envs/acrobot.cpp
+  envs/pendulum.cpp
   envs/registry.cpp
   envs/trajectory.cpp)
 target_include_directories(chdqn_envs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -16,6 +16,7 @@ add_dependencies(chdqn_env_tests chdqn)
 
 chdqn_test_group(chdqn_env_tests env.conformance "[conformance]")
 chdqn_test_group(chdqn_env_tests env.reset "[reset],[time_limit],[rng]")
+chdqn_test_group(chdqn_env_tests env.pendulum "[pendulum]~[gymnasium]")
 chdqn_test_group(chdqn_env_tests env.gymnasium "[gymnasium]~[cli]")
 chdqn_test_group(chdqn_env_tests env.replay_cli "[gymnasium][cli]")
 

@@ -31,7 +31,7 @@ double env_steps_per_s(int64_t steps) {
   double checksum = 0;
   const auto t0 = Clock::now();
   for (int64_t i = 0; i < steps; ++i) {
-    const auto r = env.step(static_cast<int>(actions.uniform_int(E::kSpec.num_actions)));
+    const auto r = env.step(static_cast<int>(actions.uniform_int(env.num_actions())));
     checksum += r.obs[0];
     if (r.terminated || r.truncated) env.reset(reset);
   }
