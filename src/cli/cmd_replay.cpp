@@ -1,7 +1,10 @@
 // chdqn replay FILE.json [FILE.json ...]: replay Gymnasium trajectories through the C++ envs.
 //
 // Prints per file `ENV_ID: E episodes, S steps, M mismatches` and the first mismatch in detail.
-// Exit: 0 all files match exactly, 1 a mismatch, 2 a file that cannot be read or parsed.
+// Exit: 0 all files match exactly, 1 a mismatch, 2 a file that cannot be read or checked: not
+// found, a directory, not JSON, not the schema, an unknown env, an invalid action (a discrete
+// env's action not an integer in [0, num_actions); Pendulum's torque not a finite number), or no
+// episodes (nothing would be compared). Every message names the file.
 #include <cstdio>
 #include <string>
 #include <vector>

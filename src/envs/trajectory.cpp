@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <sstream>
@@ -58,6 +59,59 @@ std::vector<double> numbers(const std::string& path, const json& obj, const char
     out.push_back(number(path, v[i], fmt::format("{}.{}[{}]", where, key, i)));
   }
   return out;
+}
+
+// Environments whose recorded action is a continuous torque (Pendulum), replayed with
+// step_torque(a); the others take an action index.
+template <class E>
+concept TorqueActions = requires(E& env, double u) {
+  { env.step_torque(u) } -> std::same_as<StepOf<E>>;
+};
+
+// What a recorded action must be for an env.
+struct ActionSpace {
+  std::string_view env_id;
+  bool torque = false;  // a finite torque (clipped by the env); else an index
+  int num_actions = 0;  // an index in [0, num_actions)
+};
+
+ActionSpace action_space(std::string_view env_id) {
+  return visit_env(env_id, []<Environment E>() {
+    return ActionSpace{
+        .env_id = E::kSpec.id, .torque = TorqueActions<E>, .num_actions = E::kSpec.num_actions};
+  });
+}
+
+// A step's `a`, checked against the env's action space (never truncated, wrapped or clamped).
+double action(const std::string& path, const json& v, const ActionSpace& space,
+              const std::string& where) {
+  if (space.torque) {
+    const bool non_finite_string =  // how the schema writes infinities (and NaN would be)
+        v.is_string() && (v == "inf" || v == "-inf" || v == "nan");
+    if (!v.is_number() && !non_finite_string) {
+      fail(path,
+           fmt::format("{}: the action must be a torque (a number), got {}", where, v.dump()));
+    }
+    const double u = non_finite_string ? std::numeric_limits<double>::quiet_NaN() : v.get<double>();
+    if (!std::isfinite(u)) {
+      fail(path, fmt::format("{}: the torque must be finite, got {}", where, v.dump()));
+    }
+    return u;
+  }
+  const auto range = fmt::format("[0, {}) for {}", space.num_actions, space.env_id);
+  if (!v.is_number()) {
+    fail(path,
+         fmt::format("{}: the action must be an integer in {}, got {}", where, range, v.dump()));
+  }
+  const double a = v.get<double>();  // exact for every integer up to 2^53
+  if (v.is_number_float() && !(std::isfinite(a) && a == std::floor(a))) {
+    fail(path,
+         fmt::format("{}: the action must be an integer in {}, got {}", where, range, v.dump()));
+  }
+  if (!(a >= 0 && a < space.num_actions)) {
+    fail(path, fmt::format("{}: action {} is outside {}", where, v.dump(), range));
+  }
+  return a;
 }
 
 std::string show(double v) { return fmt::format("{:.17g}", v); }
@@ -136,9 +190,13 @@ ReplayReport replay(const TrajectoryFile& file) {
     const auto next_state = [&](std::size_t i) {
       return to_state<E>(file, i + 1 < ep.steps.size() ? ep.steps[i + 1].s : ep.final_state, where);
     };
-    const auto step_env = [&](E& env, int action, StepChecker& c) {
+    const auto step_env = [&](E& env, double action, StepChecker& c) {
       try {
-        return env.step(action);
+        if constexpr (TorqueActions<E>) {
+          return env.step_torque(action);
+        } else {
+          return env.step(static_cast<int>(action));  // an integer in range (checked on load)
+        }
       } catch (const std::exception& e) {
         c.eq<std::string>("exception", "none", e.what());
         return StepOf<E>{};
@@ -179,12 +237,16 @@ ReplayReport replay(const TrajectoryFile& file) {
 }  // namespace
 
 TrajectoryFile load_trajectory_file(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    fail(path, "is a directory, not a trajectory file (give the .json files, e.g. DIR/*.json)");
+  }
   std::ifstream in(path);
   if (!in) fail(path, "cannot open file");
   json root;
   try {
     root = json::parse(in);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, or out_of_range for 1e400
     fail(path, fmt::format("not valid JSON: {}", e.what()));
   }
   TrajectoryFile file{.path = path};
@@ -192,6 +254,12 @@ TrajectoryFile load_trajectory_file(const std::string& path) {
   if (schema != 1)
     fail(path, fmt::format("schema_version {} is not supported (expected 1)", schema));
   file.env_id = get<std::string>(path, root, "env_id", "top level");
+  ActionSpace space;
+  try {
+    space = action_space(file.env_id);
+  } catch (const std::invalid_argument& e) {
+    fail(path, e.what());
+  }
   file.max_episode_steps = get<int>(path, root, "max_episode_steps", "top level");
   const json& episodes = member(path, root, "episodes", "top level");
   if (!episodes.is_array()) fail(path, "episodes: expected an array");
@@ -210,13 +278,14 @@ TrajectoryFile load_trajectory_file(const std::string& path) {
     for (std::size_t i = 0; i < steps.size(); ++i) {
       const json& js = steps[i];
       const std::string sw = fmt::format("{}.steps[{}]", where, i);
-      ep.steps.push_back(RecordedStep{.t = get<int>(path, js, "t", sw),
-                                      .s = numbers(path, js, "s", sw),
-                                      .a = get<int>(path, js, "a", sw),
-                                      .obs = numbers(path, js, "obs", sw),
-                                      .r = get<double>(path, js, "r", sw),
-                                      .term = get<bool>(path, js, "term", sw),
-                                      .trunc = get<bool>(path, js, "trunc", sw)});
+      ep.steps.push_back(
+          RecordedStep{.t = get<int>(path, js, "t", sw),
+                       .s = numbers(path, js, "s", sw),
+                       .a = action(path, member(path, js, "a", sw), space, sw + ".a"),
+                       .obs = numbers(path, js, "obs", sw),
+                       .r = get<double>(path, js, "r", sw),
+                       .term = get<bool>(path, js, "term", sw),
+                       .trunc = get<bool>(path, js, "trunc", sw)});
     }
     const int length = get<int>(path, je, "length", where);
     if (length != static_cast<int>(ep.steps.size())) {
@@ -235,6 +304,7 @@ ReplayReport replay_trajectories(const TrajectoryFile& file) {
       fail(file.path, e.what());
     }
   }
+  if (file.episodes.empty()) fail(file.path, "no episodes: nothing was compared");
   return visit_env(file.env_id, [&]<Environment E>() { return replay<E>(file); });
 }
 

@@ -6,6 +6,11 @@
 //     compare obs, reward, terminated, truncated and the next state;
 //   * open-loop: from each episode's start_state, replay all actions and compare every step
 //     (meaningful only once the port is bit-exact: CartPole amplifies one ulp into O(1)).
+//
+// Actions are checked on load: for a discrete env an integer in [0, num_actions) (1.5 or 2^40
+// is an error, never truncated or wrapped); for Pendulum-v1 any finite torque, passed to
+// step_torque as recorded (the env clips it, as Gymnasium does). A file with no episodes is an
+// error too: nothing would be compared.
 #pragma once
 
 #include <optional>
@@ -18,7 +23,7 @@ namespace chdqn {
 struct RecordedStep {
   int t = 0;                // elapsed steps after this step (1-based)
   std::vector<double> s;    // internal state before the step
-  int a = 0;                // action
+  double a = 0;             // action: a discrete env's action index, or Pendulum's torque
   std::vector<double> obs;  // float32 observation after the step, as its exact double
   double r = 0;
   bool term = false;
@@ -48,6 +53,7 @@ class TrajectoryError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// Reads and checks a file (schema, known env id, valid actions); throws TrajectoryError.
 TrajectoryFile load_trajectory_file(const std::string& path);
 
 enum class ReplayMode { kOneStep, kOpenLoop };
@@ -69,7 +75,8 @@ struct ReplayReport {
   std::optional<Mismatch> first;
 };
 
-// Replays both checks. Throws TrajectoryError for an unknown env id or wrong vector sizes.
+// Replays both checks. Throws TrajectoryError for an unknown env id, wrong vector sizes or a
+// file without episodes.
 ReplayReport replay_trajectories(const TrajectoryFile& file);
 
 std::string to_string(ReplayMode mode);
