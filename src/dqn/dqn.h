@@ -166,7 +166,7 @@ std::vector<int64_t> Dqn<Env>::act() {
     Agent& m = agents_[k];
     if (!m.active) continue;
     if (m.explore_rng.uniform01() < eps) {
-      actions[k] = static_cast<int64_t>(m.explore_rng.uniform_int(Env::kSpec.num_actions));
+      actions[k] = static_cast<int64_t>(m.explore_rng.uniform_int(m.env.num_actions()));
     } else {
       greedy[k] = true;
     }
