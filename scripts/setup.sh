@@ -28,7 +28,8 @@ packages=(
   build-essential cmake git
   libtorch-dev libopenblas0-pthread
   libyaml-cpp-dev libspdlog-dev libfmt-dev libcli11-dev nlohmann-json3-dev catch2
-  python3 python3-numpy python3-matplotlib python3-pytest python3-torch
+  python3 python3-numpy python3-scipy python3-matplotlib python3-yaml python3-statsmodels
+  python3-pytest python3-torch
 )
 if [ "$slurm" = 1 ]; then
   packages+=(slurm-wlm slurmctld slurmd slurm-client munge)
