@@ -1,141 +1,449 @@
-"""Statistics for few-seed RL comparisons (numpy only), following rliable (Agarwal et al. 2021,
-"Deep RL at the Edge of the Statistical Precipice"):
+"""Statistics for few-seed RL comparisons: numpy-vectorised, scipy.stats where it has the test.
 
-* interquartile mean (IQM): mean of the middle 50% of runs (scipy.stats.trim_mean(x, 0.25));
-* 95% stratified-bootstrap confidence intervals: resample runs with replacement within each
-  task (environment), recompute the statistic, take the 2.5 / 97.5 percentiles;
-* probability of improvement P(X > Y) = P(a run of X scores higher than a run of Y), ties
-  counting 1/2 (the Mann-Whitney U statistic / (n m)), averaged over tasks, with a bootstrap CI;
-  "X beats Y" is claimed when the whole 95% CI of P(X > Y) lies above 0.5;
-* performance profiles: the fraction of runs scoring above tau, for a grid of tau.
+Everything compares two samples of per-run scores, X and Y (one number per seed), oriented so
+that higher is better (report.py negates "episodes to solve" before it gets here).
 
-Every function takes a numpy Generator; the report seeds one per estimate (`rng_for`), so a
-regenerated report gives the same numbers.
+* P(X > Y): the probability that a run of X scores above a run of Y, ties counting 1/2, i.e. the
+  Mann-Whitney U statistic / (n m) (Vargha and Delaney's A). 0.5 means no difference.
+* `exact_p`: its exact two-sided p-value under the permutation null (X and Y exchangeable).
+  Without ties: scipy.stats.mannwhitneyu(method="exact"). With ties scipy's "exact" ignores
+  them, so we compute the exact permutation distribution of the midrank sum (conditional on the
+  tie pattern) by dynamic programming over the pooled midranks: the same p-value as
+  scipy.stats.permutation_test with every one of the C(n+m, n) splits enumerated (tested), at
+  any n, with no Monte-Carlo error and no random seed. Two-sided = 2 min(P(R <= r), P(R >= r)),
+  capped at 1 (scipy's definition for both functions).
+* `holm`: Holm-Bonferroni adjusted p-values within one family (tested against
+  statsmodels.stats.multitest.multipletests(method="holm")).
+* `tost`: equivalence of X and Y within the margin P(X > Y) in [0.36, 0.64] (Vargha and Delaney's
+  "medium" effect A = 0.64, and its mirror): two one-sided Brunner-Munzel tests. See `tost`.
+* `bootstrap_ci`, `prob_improvement_ci`, `std_ratio_ci`: 95% percentile-bootstrap intervals from
+  20,000 resamples, vectorised. The generator is seeded from the data themselves (`data_rng`:
+  a hash of the sorted score bytes and the statistic's name), so the same data give the same
+  interval in every report, whichever sweep or model label they come from.
+* `iqm`: scipy.stats.trim_mean(x, 0.25), which cuts int(0.25 n) runs from each end: n = 3 cuts
+  none (the plain mean), n = 4 one per side (middle 50%), n = 10 two per side (the middle 6 of
+  10, 60%), n = 30 seven per side (the middle 16 of 30, 53%). `iqm_trimmed(n)` says how many.
+* `power_table`: the P(X > Y) the exact test detects with 80% power, and how often identical
+  distributions come out equivalent, by simulation (normal shift model).
+* `verdict`: the only place numbers become verdict words (the rule is in its docstring).
+
+Bootstrap intervals are descriptive; verdicts come from the exact p-values and the TOST only.
 """
 
+import functools
+import hashlib
 import math
-import zlib
 
 import numpy as np
+from scipy import special
+from scipy import stats as sps
 
-N_BOOT = 2000
-
-
-def rng_for(*keys):
-    """A generator seeded by what is being estimated (e.g. env, model X, model Y), so every
-    number in a report is the same however many other numbers the report computes first."""
-    return np.random.default_rng(zlib.crc32("|".join(str(k) for k in keys).encode()))
+ALPHA = 0.05
+MARGIN = (0.36, 0.64)   # equivalence margin on P(X > Y): Vargha-Delaney "medium", A = 0.64
+N_BOOT = 20_000
 
 
-def trim_mean(x, proportion=0.25):
-    x = np.sort(np.asarray(x, dtype=float).ravel())
-    n = len(x)
-    if n == 0:
-        return math.nan
-    cut = int(proportion * n)
-    return float(np.mean(x[cut:n - cut]))
+# ------------------------------------------------------------------------------------ seeding
+def data_rng(name, *samples):
+    """A generator seeded by the statistic's name and the data it is computed from.
+
+    The seed is a SHA-256 of `name` and of each sample's sorted float64 bytes (in argument
+    order, so P(X > Y) and P(Y > X) get different streams), hence independent of run order,
+    model labels and of whatever else the report computes."""
+    h = hashlib.sha256(name.encode())
+    for s in samples:
+        a = np.sort(np.asarray(s, dtype=np.float64).ravel()) + 0.0   # -0.0 -> 0.0
+        h.update(b"|%d|" % a.size)
+        h.update(a.tobytes())
+    return np.random.default_rng(int.from_bytes(h.digest()[:8], "little"))
 
 
-def iqm(x):
-    return trim_mean(x, 0.25)
+def _sample(x):
+    """A 1-D float sample, sorted: results then do not depend on the order of the runs."""
+    return np.sort(np.asarray(x, dtype=float).ravel())
 
 
-def _ci(samples, alpha=0.05):
-    samples = np.asarray(samples, dtype=float)
-    samples = samples[np.isfinite(samples)]
-    if len(samples) == 0:
-        return (math.nan, math.nan)
-    return (float(np.percentile(samples, 100 * alpha / 2)),
-            float(np.percentile(samples, 100 * (1 - alpha / 2))))
+# ----------------------------------------------------------------------------- point estimates
+def iqm_trimmed(n):
+    """How many runs scipy.stats.trim_mean(x, 0.25) cuts from each end of n runs."""
+    return int(0.25 * n)
 
 
-def bootstrap_ci(x, stat, rng, n_boot=N_BOOT):
-    """95% percentile bootstrap CI of stat(x) over runs."""
+def iqm(x, axis=None):
+    """Interquartile mean with scipy.stats.trim_mean semantics: int(0.25 n) cut per side."""
     x = np.asarray(x, dtype=float)
-    if len(x) == 0:
-        return (math.nan, math.nan)
-    if len(x) == 1:
-        return (float(x[0]), float(x[0]))
-    idx = rng.integers(0, len(x), size=(n_boot, len(x)))
-    return _ci([stat(x[i]) for i in idx])
+    if axis is None:
+        x = x.ravel()
+        return math.nan if x.size == 0 else float(sps.trim_mean(x, 0.25))
+    return sps.trim_mean(x, 0.25, axis=axis)
 
 
-def stratified_bootstrap_ci(tasks, stat, rng, n_boot=N_BOOT):
-    """tasks: list of arrays (runs of one method per task). stat gets the concatenation."""
-    tasks = [np.asarray(t, dtype=float) for t in tasks if len(t) > 0]
-    if not tasks:
-        return (math.nan, math.nan)
-    samples = []
-    for _ in range(n_boot):
-        parts = [t[rng.integers(0, len(t), size=len(t))] for t in tasks]
-        samples.append(stat(np.concatenate(parts)))
-    return _ci(samples)
-
-
-def std_ratio_ci(x, y, rng, n_boot=N_BOOT):
-    """95% bootstrap CI of std(X) / std(Y) over runs (sample standard deviations)."""
-    x = np.asarray(x, dtype=float)
-    y = np.asarray(y, dtype=float)
-    samples = []
-    for _ in range(n_boot):
-        bx = x[rng.integers(0, len(x), len(x))]
-        by = y[rng.integers(0, len(y), len(y))]
-        sdy = np.std(by, ddof=1) if len(by) > 1 else math.nan
-        samples.append(np.std(bx, ddof=1) / sdy if sdy > 0 else math.nan)
-    return _ci(samples)
-
-
-def prob_improvement_one(x, y):
-    """P(X > Y) for one task: mean over all pairs of [x > y] + 0.5 [x == y]."""
-    x = np.asarray(x, dtype=float)[:, None]
-    y = np.asarray(y, dtype=float)[None, :]
+def prob_improvement(x, y):
+    """P(X > Y) = mean over all pairs of [x > y] + 1/2 [x == y] (= U / (n m))."""
+    x, y = _sample(x), _sample(y)
     if x.size == 0 or y.size == 0:
         return math.nan
-    return float(np.mean((x > y) + 0.5 * (x == y)))
+    return float(np.mean((x[:, None] > y[None, :]) + 0.5 * (x[:, None] == y[None, :])))
 
 
-def prob_improvement(xs, ys, rng, n_boot=N_BOOT):
-    """P(X > Y) averaged over tasks, with a 95% stratified-bootstrap CI.
-
-    xs, ys: lists (one entry per task) of run scores of X and of Y."""
-    pairs = [(np.asarray(x, float), np.asarray(y, float)) for x, y in zip(xs, ys)
-             if len(x) > 0 and len(y) > 0]
-    if not pairs:
-        return math.nan, (math.nan, math.nan)
-    point = float(np.mean([prob_improvement_one(x, y) for x, y in pairs]))
-    samples = []
-    for _ in range(n_boot):
-        vals = []
-        for x, y in pairs:
-            xb = x[rng.integers(0, len(x), size=len(x))]
-            yb = y[rng.integers(0, len(y), size=len(y))]
-            vals.append(prob_improvement_one(xb, yb))
-        samples.append(np.mean(vals))
-    return point, _ci(samples)
+# ------------------------------------------------------------------------------ exact p-value
+def _subset_sum_counts(values, k):
+    """counts[s] = number of k-element subsets of `values` (non-negative ints) summing to s."""
+    values = np.asarray(values, dtype=np.int64)
+    top = int(np.sort(values)[::-1][:k].sum())
+    dp = np.zeros((k + 1, top + 1))
+    dp[0, 0] = 1.0
+    for v in values:
+        nxt = dp.copy()
+        if v == 0:
+            nxt[1:, :] += dp[:-1, :]
+        else:
+            nxt[1:, v:] += dp[:-1, :top + 1 - v]
+        dp = nxt
+    return dp[k]
 
 
-def verdict(p, ci):
-    """The stated test: X beats Y if the 95% CI of P(X > Y) excludes 0.5."""
-    lo, hi = ci
-    if not (math.isfinite(lo) and math.isfinite(hi)):
-        return "n/a"
-    if lo > 0.5:
-        return "better"
-    if hi < 0.5:
-        return "worse"
-    return "inconclusive"
+def exact_p(x, y):
+    """Exact two-sided p-value of P(X > Y) = 1/2 under the permutation null.
+
+    No ties: scipy.stats.mannwhitneyu(method="exact"). Ties: the exact conditional distribution
+    of the sum of X's pooled midranks over all C(n+m, n) splits (subset-sum counts over the
+    doubled midranks, which are integers), p = 2 min(P(R <= r), P(R >= r)) capped at 1: what
+    scipy.stats.permutation_test computes by full enumeration, without enumerating."""
+    x, y = _sample(x), _sample(y)
+    n, m = x.size, y.size
+    if n == 0 or m == 0:
+        return math.nan
+    pooled = np.concatenate([x, y])
+    if np.unique(pooled).size == pooled.size:
+        return float(sps.mannwhitneyu(x, y, alternative="two-sided", method="exact").pvalue)
+    ranks2 = np.rint(2 * sps.rankdata(pooled)).astype(np.int64)   # doubled midranks: integers
+    observed = int(ranks2[:n].sum())
+    counts = _subset_sum_counts(ranks2, n)
+    total = special.comb(n + m, n)
+    less = counts[:observed + 1].sum() / total
+    greater = counts[observed:].sum() / total
+    return float(min(1.0, 2 * min(less, greater)))
 
 
-def performance_profile(scores, taus, rng, n_boot=N_BOOT):
+# ----------------------------------------------------------------------------- Holm-Bonferroni
+def holm(pvalues):
+    """Holm-Bonferroni adjusted p-values (the family is the list given; NaNs are left out).
+
+    p_(i) sorted ascending, m tests: adjusted p_(i) = max_{j <= i} min(1, (m - j + 1) p_(j))."""
+    p = np.asarray(pvalues, dtype=float)
+    out = np.full(p.shape, math.nan)
+    ok = np.flatnonzero(np.isfinite(p))
+    if ok.size == 0:
+        return out
+    order = ok[np.argsort(p[ok], kind="stable")]
+    m = order.size
+    adj = np.minimum(1.0, np.maximum.accumulate((m - np.arange(m)) * p[order]))
+    out[order] = adj
+    return out
+
+
+# --------------------------------------------------------------------------- equivalence test
+def _placements(x, y):
+    """Per-run placements: px[i] = P(x_i > Y) and py[j] = P(y_j < X), ties 1/2 (..., n) (..., m)."""
+    gt = (x[..., :, None] > y[..., None, :]) + 0.5 * (x[..., :, None] == y[..., None, :])
+    return gt.mean(axis=-1), gt.mean(axis=-2)
+
+
+def brunner_munzel(x, y):
+    """Brunner-Munzel estimate of P(X > Y), its standard error and df, vectorised over leading
+    axes: the statistic for H: P(X > Y) = p0 is T = (p_hat - p0) / se, t-distributed with df.
+
+    se^2 = var(px)/n + var(py)/m (sample variances of the placements: Brunner and Munzel
+    2000's estimator, which does not assume equal distributions); df is Satterthwaite's.
+    A sample whose placements are all equal (complete separation, or every value tied) would
+    give se = 0; its variance is floored at that of the smallest departure from it (one
+    placement moved by half a tie, 1/(2m)), so the statistic stays finite and small samples
+    stay inconclusive. Returns (p_hat, se, df)."""
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    n, m = x.shape[-1], y.shape[-1]
+    px, py = _placements(x, y)
+    vx = np.maximum(px.var(axis=-1, ddof=1), 1.0 / (4 * m * m * n)) / n
+    vy = np.maximum(py.var(axis=-1, ddof=1), 1.0 / (4 * n * n * m)) / m
+    v = vx + vy
+    return px.mean(axis=-1), np.sqrt(v), v * v / (vx * vx / (n - 1) + vy * vy / (m - 1))
+
+
+def _tost_p(p_hat, se, df, margin):
+    low, high = margin
+    return np.maximum(sps.t.sf((p_hat - low) / se, df), sps.t.cdf((p_hat - high) / se, df))
+
+
+def tost(x, y, margin=MARGIN):
+    """TOST p-value for "P(X > Y) lies inside `margin`" (equivalence): the larger of the two
+    one-sided p-values, H1: P > low (upper tail at p0 = low) and H1: P < high (lower tail at
+    p0 = high), each a Brunner-Munzel t test with a shifted null. Small = equivalent.
+
+    Why Brunner-Munzel: it estimates the variance of P-hat without assuming equal
+    distributions (the Mann-Whitney permutation null does assume it, so it cannot be shifted to
+    P = 0.64), handles ties through midrank placements, and its t approximation errs on the safe
+    side in the direction TOST uses: at the margin (true P = 0.64, normal shift model) the
+    one-sided test towards 0.5 rejects 3.4% of the time at n = 10 and 4.0% at n = 30 for a
+    nominal 5% (3.5% and 4.1% with integer, heavily tied scores; 200,000 simulated experiments
+    each; scripts/tests/test_stats.py pins them between 2% and alpha + Monte-Carlo error). Its
+    other tail is liberal (about 7% at n = 10), which is why the tests away from 0.5 use the exact
+    permutation p instead. Needs n, m >= 2; NaN otherwise."""
+    x, y = _sample(x), _sample(y)
+    if x.size < 2 or y.size < 2:
+        return math.nan
+    return float(_tost_p(*brunner_munzel(x, y), margin))
+
+
+# --------------------------------------------------------------------------- bootstrap (95% CI)
+def _percentile_ci(samples, level=0.95):
+    samples = np.asarray(samples, dtype=float)
+    samples = samples[np.isfinite(samples)]
+    if samples.size == 0:
+        return (math.nan, math.nan)
+    a = 100 * (1 - level) / 2
+    lo, hi = np.percentile(samples, [a, 100 - a])
+    return (float(lo), float(hi))
+
+
+def _resample(x, rng, n_boot):
+    return x[rng.integers(0, x.size, size=(n_boot, x.size))]
+
+
+def _resample_counts(n, rng, n_boot):
+    """How often each of n runs is drawn in each of n_boot resamples of size n, (n_boot, n)
+    (the multinomial counts, from uniform indices: numpy's multinomial is 20x slower)."""
+    idx = rng.integers(0, n, size=(n_boot, n), dtype=np.int32) + n * np.arange(n_boot)[:, None]
+    return np.bincount(idx.ravel(), minlength=n_boot * n).reshape(n_boot, n).astype(float)
+
+
+def bootstrap_ci(x, stat, name, n_boot=N_BOOT):
+    """95% percentile-bootstrap CI of stat(x); `stat(a, axis=1)` must reduce rows (np.mean,
+    iqm, ...). `name` names the statistic for the data-seeded generator."""
+    x = _sample(x)
+    if x.size == 0:
+        return (math.nan, math.nan)
+    if x.size == 1:
+        return (float(x[0]), float(x[0]))
+    return _percentile_ci(stat(_resample(x, data_rng(name, x), n_boot), axis=1))
+
+
+def prob_improvement_ci(x, y, n_boot=N_BOOT):
+    """95% bootstrap CI of P(X > Y), X and Y resampled independently.
+
+    The pair matrix M[i, j] = [x_i > y_j] + 1/2 [x_i == y_j] is built once; a resample is a
+    pair of count vectors (cx, cy) and its P(X > Y) is cx M cy / (n m). P(Y > X) = 1 - P(X > Y)
+    comes from the same resamples (the pair is bootstrapped in one canonical order), and a pair
+    already bootstrapped in this process is not bootstrapped again."""
+    x, y = _sample(x), _sample(y)
+    if x.size == 0 or y.size == 0:
+        return (math.nan, math.nan)
+    kx, ky = x.tobytes(), y.tobytes()
+    if (kx, ky) <= (ky, kx):
+        return _prob_improvement_ci(kx, ky, n_boot)
+    lo, hi = _prob_improvement_ci(ky, kx, n_boot)
+    return (1.0 - hi, 1.0 - lo)
+
+
+@functools.lru_cache(maxsize=4096)
+def _prob_improvement_ci(kx, ky, n_boot):
+    x, y = np.frombuffer(kx), np.frombuffer(ky)
+    n, m = x.size, y.size
+    rng = data_rng("prob_improvement", x, y)
+    pair = (x[:, None] > y[None, :]) + 0.5 * (x[:, None] == y[None, :])
+    cx = _resample_counts(n, rng, n_boot)
+    cy = _resample_counts(m, rng, n_boot)
+    return _percentile_ci(((cx @ pair) * cy).sum(axis=1) / (n * m))
+
+
+def std_ratio_ci(x, y, n_boot=N_BOOT):
+    """95% bootstrap CI of sd(X) / sd(Y) (sample standard deviations)."""
+    x, y = _sample(x), _sample(y)
+    if x.size < 2 or y.size < 2:
+        return (math.nan, math.nan)
+    rng = data_rng("std_ratio", x, y)
+    sx = _resample(x, rng, n_boot).std(axis=1, ddof=1)
+    sy = _resample(y, rng, n_boot).std(axis=1, ddof=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(sy > 0, sx / sy, math.nan)
+    return _percentile_ci(ratio)
+
+
+# ------------------------------------------------------------------------------------ verdict
+VERDICT_RULE = """\
+alpha = 0.05, family-wise. Within a pre-declared family of claims, each claim is tested by the
+exact two-sided p-value of P(X > Y) (Mann-Whitney, ties counting 1/2), Holm-adjusted over the
+family (p_holm), and by a TOST of P(X > Y) against the equivalence margin [0.36, 0.64]
+(Brunner-Munzel, two one-sided tests), whose p-values are Holm-adjusted over the family too
+(tost_holm).
+For a directional claim "X better than Y": "reproduced" if p_holm < alpha and P(X > Y) > 0.5;
+"contradicted" if p_holm < alpha and P(X > Y) < 0.5; "equivalent" (claim not supported; no
+difference within the margin) if the TOST rejects both one-sided nulls at alpha
+(tost_holm < alpha); else "inconclusive".
+For a "no difference" claim: "reproduced" if equivalent, "contradicted" if p_holm < alpha,
+else "inconclusive".
+A directional claim that also states a size (every run of X within a stated number of
+episodes) is "reproduced" only if the size holds too; otherwise "direction reproduced, size
+not".
+A verdict is "robust" only if it is the same under the primary metric and every secondary
+metric."""
+
+VERDICTS = ("reproduced", "direction reproduced, size not", "contradicted", "equivalent",
+            "inconclusive")
+
+
+def verdict(claim, p_x_gt_y, p_holm, tost_holm, size_holds=None, alpha=ALPHA):
+    """The verdict word for one claim under one metric. The rule, verbatim:
+
+    alpha = 0.05, family-wise. Within a pre-declared family of claims, each claim is tested by
+    the exact two-sided p-value of P(X > Y) (Mann-Whitney, ties counting 1/2), Holm-adjusted
+    over the family (p_holm), and by a TOST of P(X > Y) against the equivalence margin
+    [0.36, 0.64] (Brunner-Munzel, two one-sided tests), whose p-values are Holm-adjusted over
+    the family too (tost_holm).
+    For a directional claim "X better than Y": "reproduced" if p_holm < alpha and
+    P(X > Y) > 0.5; "contradicted" if p_holm < alpha and P(X > Y) < 0.5; "equivalent" (claim not
+    supported; no difference within the margin) if the TOST rejects both one-sided nulls at
+    alpha (tost_holm < alpha); else "inconclusive".
+    For a "no difference" claim: "reproduced" if equivalent, "contradicted" if p_holm < alpha,
+    else "inconclusive".
+    A directional claim that also states a size (every run of X within a stated number of
+    episodes) is "reproduced" only if the size holds too; otherwise "direction reproduced, size
+    not".
+    A verdict is "robust" only if it is the same under the primary metric and every secondary
+    metric (see `robust`).
+
+    claim: "better" (X better than Y) or "equal" (no difference). size_holds: None when the
+    claim states no size. NaN inputs (no data) count as not significant."""
+    significant = bool(p_holm < alpha) and p_x_gt_y != 0.5
+    equivalent = bool(tost_holm < alpha)
+    if claim == "better":
+        if significant and p_x_gt_y > 0.5:
+            return "reproduced" if size_holds in (None, True) else "direction reproduced, size not"
+        if significant:
+            return "contradicted"
+        return "equivalent" if equivalent else "inconclusive"
+    if claim == "equal":
+        if equivalent:
+            return "reproduced"
+        return "contradicted" if significant else "inconclusive"
+    raise ValueError(f"unknown claim type {claim!r} (better or equal)")
+
+
+def robust(verdicts):
+    """"robust" if every verdict given (primary and secondaries) is the same word."""
+    return "robust" if len(set(verdicts)) == 1 else "not robust"
+
+
+# ----------------------------------------------------------------------------------- the tests
+def compare(x, y, margin=MARGIN):
+    """Everything a claim needs about X vs Y before the family's Holm step."""
+    x, y = _sample(x), _sample(y)
+    return {"n": [int(x.size), int(y.size)], "p_x_gt_y": prob_improvement(x, y),
+            "ci": prob_improvement_ci(x, y), "p": exact_p(x, y), "tost_p": tost(x, y, margin)}
+
+
+def judge_family(comparisons, claims, size_holds=None, alpha=ALPHA):
+    """Holm over one family under one metric, then `verdict` for each claim.
+
+    comparisons: list of `compare` dicts (None where a claim has no data); claims: "better" /
+    "equal" per entry; size_holds: optional list. Returns the dicts completed with p_holm,
+    tost_holm and verdict (None entries stay None)."""
+    idx = [i for i, c in enumerate(comparisons) if c is not None]
+    p_holm = holm([comparisons[i]["p"] for i in idx])
+    tost_holm = holm([comparisons[i]["tost_p"] for i in idx])
+    out = list(comparisons)
+    for k, i in enumerate(idx):
+        c = dict(comparisons[i], p_holm=float(p_holm[k]), tost_holm=float(tost_holm[k]),
+                 family_size=len(idx))
+        c["verdict"] = verdict(claims[i], c["p_x_gt_y"], c["p_holm"], c["tost_holm"],
+                               None if size_holds is None else size_holds[i], alpha)
+        out[i] = c
+    return out
+
+
+# -------------------------------------------------------------------------------- power table
+def _mwu_upper_critical(n, m, alpha):
+    """Smallest U with exact two-sided p <= alpha (continuous data), or None if none is."""
+    counts = _subset_sum_counts(np.arange(1, n + m + 1), n)   # rank sums R = U + n(n+1)/2
+    sf = np.cumsum(counts[::-1])[::-1] / special.comb(n + m, n)   # P(R >= r)
+    ok = np.flatnonzero(2 * sf[n * (n + 1) // 2:] <= alpha)
+    return None if ok.size == 0 else int(ok[0])
+
+
+def detectable_effects(n, alphas, power=0.8, sims=20_000, seed=20240531, chunk=1000):
+    """The P(X > Y) that the exact two-sided test detects with `power`, n vs n runs, at each
+    level in `alphas` (None where no outcome of n vs n runs reaches the level).
+
+    Normal shift model: X ~ N(d, 1), Y ~ N(0, 1), so P(X > Y) = Phi(d / sqrt 2). With common
+    random numbers the test rejects (upper side) iff d exceeds the u_crit-th smallest pair
+    difference y_j - x_i, so the d with 80% power is the 80th percentile of that order
+    statistic over `sims` simulated experiments (exact given the draws: no grid, no bisection;
+    the lower rejection region adds < alpha / 2 and is ignored). n = 3 reaches no level below
+    0.1: its smallest exact two-sided p is 2 / C(6, 3) = 0.1."""
+    crit = [_mwu_upper_critical(n, n, a) for a in alphas]
+    kth = sorted({u - 1 for u in crit if u is not None})
+    if not kth:
+        return [None] * len(alphas)
+    rng = np.random.default_rng(seed + n)
+    order_stats = []
+    for start in range(0, sims, chunk):
+        k = min(chunk, sims - start)
+        zx = rng.standard_normal((k, n), dtype=np.float32)
+        zy = rng.standard_normal((k, n), dtype=np.float32)
+        d = (zy[:, None, :] - zx[:, :, None]).reshape(k, n * n)
+        order_stats.append(np.partition(d, kth, axis=1)[:, kth])
+    order_stats = np.concatenate(order_stats).astype(float)
+    out = []
+    for u in crit:
+        if u is None:
+            out.append(None)
+            continue
+        delta = np.quantile(order_stats[:, kth.index(u - 1)], power)
+        out.append(float(sps.norm.cdf(delta / math.sqrt(2))))
+    return out
+
+
+def equivalence_rates(n, alphas, margin=MARGIN, sims=20_000, seed=20240601, chunk=2000):
+    """How often the TOST declares equivalence at each level in `alphas` when X and Y have the
+    same normal distribution, n vs n runs: the power of a "no difference" claim at its best."""
+    rng = np.random.default_rng(seed + n)
+    p = []
+    for start in range(0, sims, chunk):
+        k = min(chunk, sims - start)
+        x, y = rng.standard_normal((k, n)), rng.standard_normal((k, n))
+        p.append(_tost_p(*brunner_munzel(x, y), margin))
+    p = np.concatenate(p)
+    return [float(np.mean(p < a)) for a in alphas]
+
+
+def power_table(ns=(3, 10, 30), family_sizes=(1,), alpha=ALPHA, power=0.8, sims=20_000):
+    """Rows {n, m, alpha, detectable, equivalence_rate}, one per (n, family size m).
+
+    detectable: the P(X > Y) detected with `power` (`detectable_effects`); equivalence_rate:
+    how often identical distributions come out "equivalent" (`equivalence_rates`). After Holm
+    over a family of m tests, a single true effect among nulls must reach alpha / m (Holm's
+    first step), so both are evaluated at alpha / m: the family's worst case."""
+    ms = sorted(set(family_sizes))
+    alphas = [alpha / m for m in ms]
+    rows = []
+    for n in ns:
+        det = detectable_effects(n, alphas, power, sims)
+        eq = equivalence_rates(n, alphas, sims=sims)
+        rows += [{"n": n, "m": m, "alpha": a, "detectable": d, "equivalence_rate": e}
+                 for m, a, d, e in zip(ms, alphas, det, eq)]
+    return rows
+
+
+# ------------------------------------------------------------------------- figures' helpers
+def performance_profile(scores, taus, n_boot=2000):
     """Fraction of runs with score > tau, and its 95% bootstrap band (over runs)."""
-    s = np.asarray(scores, dtype=float)
+    s = _sample(scores)
     taus = np.asarray(taus, dtype=float)
-    if len(s) == 0:
-        nan = np.full(len(taus), math.nan)
+    if s.size == 0:
+        nan = np.full(taus.size, math.nan)
         return nan, nan, nan
     frac = (s[:, None] > taus[None, :]).mean(axis=0)
-    idx = rng.integers(0, len(s), size=(n_boot, len(s)))
-    boot = (s[idx][:, :, None] > taus[None, None, :]).mean(axis=1)
+    boot = (_resample(s, data_rng("profile", s), n_boot)[:, :, None] > taus).mean(axis=1)
     return frac, np.percentile(boot, 2.5, axis=0), np.percentile(boot, 97.5, axis=0)
 
 
@@ -150,12 +458,13 @@ def moving_average(x, window):
     return (c[n] - c[lo]) / (n - lo)
 
 
-def curve_band(curves, rng, n_boot=500):
+def curve_band(curves, n_boot=1000):
     """Mean over seeds per episode and its 95% bootstrap CI (curves: [seeds, episodes])."""
     curves = np.asarray(curves, dtype=float)
     mean = curves.mean(axis=0)
     if curves.shape[0] < 2:
         return mean, mean, mean
-    idx = rng.integers(0, curves.shape[0], size=(n_boot, curves.shape[0]))
-    boot = curves[idx].mean(axis=1)
-    return mean, np.percentile(boot, 2.5, axis=0), np.percentile(boot, 97.5, axis=0)
+    counts = _resample_counts(curves.shape[0], data_rng("curve_band", curves), n_boot)
+    boot = counts @ curves / curves.shape[0]
+    lo, hi = np.percentile(boot, [2.5, 97.5], axis=0)
+    return mean, lo, hi

@@ -1,13 +1,16 @@
-"""Tests of the report scripts on a small synthetic sweep folder (no chdqn binary needed):
-statistics against hand-computed values, the YAML subset reader, and a report over runs that
-include a missing and a diverged one - reported, not dropped, and no crash.
+"""Tests of the report scripts on small synthetic sweep folders (no chdqn binary needed): the
+YAML reader, the run loader (missing, diverged and torn runs), the claims and a full report
+that must regenerate byte-identically.
 
 Run: /usr/bin/python3 -m pytest scripts/tests (ctest runs it as `scripts`).
 """
 
+import filecmp
+import glob
 import json
 import math
 import os
+import re
 import sys
 
 import numpy as np
@@ -16,7 +19,9 @@ import pytest
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 import chdqn_results as cr  # noqa: E402
 import report  # noqa: E402
-import stats  # noqa: E402
+
+ROOT = os.path.join(os.path.dirname(__file__), "..", "..")
+PAPER = os.path.join(ROOT, "experiments", "paper_results.yaml")
 
 CONFIG = """# Resolved by chdqn
 env: CartPole-v1
@@ -70,29 +75,45 @@ score_window: 100
 threads: 1
 """
 
+CURVE_HEADER = ("episode,env_steps,return,shaped_return,length,epsilon,mean_loss,mean_q,"
+                "clamp_fraction,wall_s\n")
+EVAL_HEADER = "episode,env_steps,eval_mean,eval_std,eval_min,eval_max,eval_episodes,wall_s\n"
 
-def make_run(root, model, seed, level, status="completed"):
-    d = os.path.join(root, "cartpole", model, f"seed{seed}")
+
+def make_run(root, model, seed, level, status="completed", env="cartpole"):
+    d = os.path.join(root, env, model, f"seed{seed}")
     os.makedirs(d)
     with open(os.path.join(d, "config.yaml"), "w") as f:
         f.write(CONFIG.format(seed=seed, model=model, basis="none" if model == "mlp" else "chebyshev"))
     returns = np.linspace(10, level, 50)
     with open(os.path.join(d, "curve.csv"), "w") as f:
-        f.write("episode,env_steps,return,shaped_return,length,epsilon,mean_loss,mean_q,clamp_fraction,wall_s\n")
+        f.write(CURVE_HEADER)
         steps = 0
         for i, r in enumerate(returns):
             steps += int(r)
             loss = "" if i < 3 else "0.5"
             f.write(f"{i + 1},{steps},{r},{r},{int(r)},0.05,{loss},{loss},0,{i * 0.1:.3f}\n")
     with open(os.path.join(d, "eval.csv"), "w") as f:
-        f.write("episode,env_steps,eval_mean,eval_std,eval_min,eval_max,eval_episodes,wall_s\n")
-        f.write(f"50,{steps},{level},0,{level},{level},5,1.0\n")
+        f.write(EVAL_HEADER)
+        for e in range(10, 51, 10):
+            f.write(f"{e},{steps},{level},0,{level},{level},5,1.0\n")
     summary = {"status": status, "final_score": float(np.mean(returns[-100:])), "final_eval": level,
                "episodes": 50, "env_steps": steps, "wall_s": 12.0, "parameters": 4610 if model == "mlp" else 5634,
-               "solved_at_episode": None, "env": "CartPole-v1", "model": model, "seed": seed}
+               "solved_at_episode": None, "env": "CartPole-v1", "model": model, "seed": seed,
+               "best_avg": float(np.mean(returns)), "solve_threshold": 475.0}
     with open(os.path.join(d, "summary.json"), "w") as f:
         json.dump(summary, f)
     return d
+
+
+def write_plan(root, cells):
+    with open(os.path.join(root, "plan.tsv"), "w") as f:
+        f.write("# sweep synthetic results/synthetic\n")
+        f.write("job\tstatus\tenv\tmodel\tseeds\test_steps\tconfig\trun_dirs\n")
+        for model, seeds in cells.items():
+            dirs = ",".join(f"results/synthetic/cartpole/{model}/seed{s}" for s in seeds)
+            f.write(f"cartpole/{model}\tpending\tcartpole\t{model}\t{','.join(map(str, seeds))}"
+                    f"\t25000\tx\t{dirs}\n")
 
 
 @pytest.fixture
@@ -106,99 +127,175 @@ def sweep(tmp_path):
     make_run(root, "cheb4", 2, 50, status="diverged")
     # cheb8: one completed run, one planned but never run (missing).
     make_run(root, "cheb8", 0, 90)
-    with open(os.path.join(root, "plan.tsv"), "w") as f:
-        f.write(f"# sweep synthetic results/synthetic\n")
-        f.write("job\tstatus\tenv\tmodel\tseeds\test_steps\tconfig\trun_dirs\n")
-        for model in ("mlp", "cheb4", "cheb8"):
-            dirs = ",".join(f"results/synthetic/cartpole/{model}/seed{s}" for s in range(3 if model != "cheb8" else 2))
-            seeds = "0,1,2" if model != "cheb8" else "0,1"
-            f.write(f"cartpole/{model}\tpending\tcartpole\t{model}\t{seeds}\t25000\tx\t{dirs}\n")
+    write_plan(root, {"mlp": [0, 1, 2], "cheb4": [0, 1, 2], "cheb8": [0, 1]})
     return root
 
 
-def test_simple_yaml_reader():
-    d = cr.read_simple_yaml(CONFIG.format(seed=3, model="cheb4", basis="chebyshev"))
+# ----------------------------------------------------------------------------------- YAML
+def test_yaml_reader():
+    d = cr.read_yaml(CONFIG.format(seed=3, model="cheb4", basis="chebyshev"))
     assert d["seed"] == 3
     assert d["network"]["hidden"] == [64, 64]
     assert d["network"]["normalize_input"] is False
-    assert d["dqn"]["adam_eps"] == 1e-08
+    assert d["dqn"]["adam_eps"] == 1e-08 and isinstance(d["dqn"]["adam_eps"], float)
     assert d["run_name"] == "{env}/{model}/seed{seed}"
     assert d["normalizer"]["low"][2] == -0.20943951023931953
-    assert cr.read_simple_yaml("a: {x: 1, y: [2, 3]}  # comment\n") == {"a": {"x": 1, "y": [2, 3]}}
+    assert cr.read_yaml("a: {x: 1, y: [2, 3e9, -1.5E-3]}  # comment\n") == {"a": {"x": 1, "y": [2, 3e9, -1.5e-3]}}
+    assert cr.read_yaml("") == {}
+    assert cr.read_yaml("v: 1.0.2\nw: 1e\n") == {"v": "1.0.2", "w": "1e"}
 
 
-def test_iqm_and_trim_mean():
-    assert stats.iqm([1, 2, 3, 4]) == 2.5           # drops 1 of 4 at each end
-    assert stats.iqm([0, 1, 2, 3, 4, 5, 6, 100]) == 3.5
-    assert stats.iqm([5, 7, 9]) == 7.0              # 3 runs: nothing trimmed
+def test_every_committed_config_loads_with_numbers_as_numbers():
+    paths = glob.glob(os.path.join(ROOT, "results", "*", "*", "*", "seed*", "config.yaml"))
+    assert len(paths) > 300
+    for p in paths[::7]:
+        c = cr.read_yaml_file(p)
+        assert isinstance(c["dqn"]["adam_eps"], float) and isinstance(c["dqn"]["learning_rate"], float)
+        assert isinstance(c["seed"], int) and isinstance(c["network"]["hidden"], list)
 
 
-def test_probability_of_improvement():
-    assert stats.prob_improvement_one([2, 3], [1, 1]) == 1.0
-    assert stats.prob_improvement_one([1, 1], [1, 1]) == 0.5   # ties count 1/2
-    assert stats.prob_improvement_one([1, 3], [2, 2]) == 0.5
-    rng = np.random.default_rng(0)
-    p, ci = stats.prob_improvement([[10, 11, 12]], [[1, 2, 3]], rng)
-    assert p == 1.0 and ci == (1.0, 1.0) and stats.verdict(p, ci) == "better"
-    p, ci = stats.prob_improvement([[1, 5, 9]], [[2, 4, 8]], rng)
-    assert stats.verdict(p, ci) == "inconclusive"
-    assert ci[0] <= p <= ci[1]
+# ---------------------------------------------------------------------------- env names
+def test_env_names_live_in_one_table_that_matches_the_cpp_registry():
+    cpp = set()
+    for h in glob.glob(os.path.join(ROOT, "src", "envs", "*.h")):
+        with open(h, encoding="utf-8") as f:
+            cpp |= set(re.findall(r'EnvSpec kSpec\{\.id = "([^"]+)"', f.read()))
+    assert cpp == set(cr.ENVS.values()), "scripts/chdqn_results.py ENVS must list src/envs' ids"
+    for py in glob.glob(os.path.join(ROOT, "scripts", "*.py")):
+        if os.path.basename(py) == "chdqn_results.py":
+            continue
+        with open(py, encoding="utf-8") as f:
+            text = f.read()
+        for gid in cr.ENVS.values():
+            assert gid not in text, f"{py} hard-codes {gid}: use chdqn_results.ENVS"
+    assert cr.env_label("CartPole-v1") == "cartpole"
+    assert cr.env_label("LunarLander-v3") == "lunarlander"
+    assert cr.env_order(["x", "acrobot", "cartpole"]) == ["cartpole", "acrobot", "x"]
 
 
-def test_bootstrap_ci_covers_the_mean():
-    rng = np.random.default_rng(1)
-    x = rng.normal(5.0, 1.0, size=200)
-    lo, hi = stats.bootstrap_ci(x, np.mean, rng)
-    assert lo < 5.0 < hi and hi - lo < 0.5
-    lo, hi = stats.stratified_bootstrap_ci([x[:100], x[100:] + 10], stats.iqm, rng)
-    assert lo < stats.iqm(np.concatenate([x[:100], x[100:] + 10])) < hi
-
-
-def test_performance_profile_and_moving_average():
-    rng = np.random.default_rng(0)
-    frac, lo, hi = stats.performance_profile([1, 2, 3, 4], [0, 2.5, 10], rng)
-    assert list(frac) == [1.0, 0.5, 0.0]
-    assert np.all(lo <= frac) and np.all(frac <= hi)
-    assert list(stats.moving_average([1, 3, 5, 7], 2)) == [1, 2, 4, 6]
-
-
+# --------------------------------------------------------------------------------- loader
 def test_loader_reports_missing_and_diverged(sweep):
     runs = cr.load_sweep(sweep)
     status = {(r.model, r.seed): r.status for r in runs}
     assert status[("cheb4", 2)] == "diverged"
     assert status[("cheb8", 1)] == "missing"
     assert status[("mlp", 0)] == "completed"
-    assert len(runs) == 8
+    assert len(runs) == 8 and not any(r.excluded for r in runs)
 
 
+def cut(path, n):
+    with open(path, "rb") as f:
+        data = f.read()
+    with open(path, "wb") as f:
+        f.write(data[:len(data) - n])
+
+
+def rewrite(path, fn):
+    with open(path) as f:
+        lines = f.read().splitlines(keepends=True)
+    with open(path, "w") as f:
+        f.write("".join(fn(lines)))
+
+
+CORRUPTIONS = {
+    "torn mid-row": (lambda d: cut(os.path.join(d, "curve.csv"), 7), "curve.csv ends mid-row"),
+    "header only": (lambda d: rewrite(os.path.join(d, "curve.csv"), lambda l: l[:1]),
+                    "curve.csv has a header and no rows"),
+    "empty": (lambda d: open(os.path.join(d, "curve.csv"), "w").close(), "curve.csv is empty"),
+    "rows short of the summary": (lambda d: rewrite(os.path.join(d, "curve.csv"), lambda l: l[:-5]),
+                                  "curve.csv has 45 rows (last episode 45), summary.json says episodes = 50"),
+    "a row written twice": (lambda d: rewrite(os.path.join(d, "curve.csv"), lambda l: l[:30] + l[29:-1]),
+                            "curve.csv episodes are not 1..50 (line 31 says 29)"),
+    "a short row": (lambda d: rewrite(os.path.join(d, "curve.csv"),
+                                      lambda l: l[:10] + ["11,100,5\n"] + l[11:]),
+                    "curve.csv line 11 has 3 fields, the header 10"),
+    "not a number": (lambda d: rewrite(os.path.join(d, "curve.csv"),
+                                       lambda l: l[:5] + [l[5].replace(",0.05,", ",abc,")] + l[6:]),
+                     "curve.csv: could not convert"),
+    "no curve": (lambda d: os.remove(os.path.join(d, "curve.csv")), "no curve.csv"),
+    "eval torn": (lambda d: cut(os.path.join(d, "eval.csv"), 3), "eval.csv ends mid-row"),
+    "eval missing": (lambda d: os.remove(os.path.join(d, "eval.csv")),
+                     "summary.json has a final evaluation, eval.csv has no rows"),
+    "summary unreadable": (lambda d: cut(os.path.join(d, "summary.json"), 10),
+                           "summary.json unreadable"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(CORRUPTIONS))
+def test_runs_whose_files_disagree_are_excluded_loudly(sweep, case, capsys):
+    corrupt, reason = CORRUPTIONS[case]
+    corrupt(os.path.join(sweep, "cartpole", "mlp", "seed1"))
+    runs = {(r.model, r.seed): r for r in cr.load_sweep(sweep)}
+    bad = runs[("mlp", 1)]
+    assert bad.excluded.startswith(reason), bad.excluded
+    assert not bad.usable
+    assert all(r.usable for k, r in runs.items() if k[0] == "mlp" and k != ("mlp", 1))
+    out = report.make_report(sweep, paper_path=PAPER, power_sims=2000)
+    assert "EXCLUDED" in capsys.readouterr().err
+    md = open(os.path.join(out, "report.md")).read()
+    assert "## Excluded runs" in md and f"`cartpole/mlp/seed1`: {reason}" in md
+    assert "1 excluded (files disagree with summary.json)" in md
+    table = open(os.path.join(out, "table_cartpole.md")).read()
+    assert f"mlp seed 1: **excluded**: {reason}" in table
+    assert "| mlp | 4610 | 2/3 |" in table
+    s = json.load(open(os.path.join(out, "stats.json")))
+    assert s["cells"]["cartpole"]["mlp"]["n"] == 2
+    assert s["excluded"]["cartpole/mlp/seed1"].startswith(reason)
+
+
+# --------------------------------------------------------------------------------- report
 def test_report_end_to_end(sweep):
-    out = report.make_report(sweep, paper_path=os.path.join(os.path.dirname(__file__), "..", "..",
-                                                             "experiments", "paper_results.yaml"))
+    out = report.make_report(sweep, paper_path=PAPER, power_sims=2000)
     for name in ("report.md", "table_cartpole.md", "table_cartpole.tex", "curves_cartpole.png",
-                 "curves_cartpole.pdf", "profile_cartpole.png", "table1.md", "table1.tex",
-                 "table2.md", "paper_comparison.md", "stats.json"):
+                 "curves_cartpole.pdf", "profile_cartpole.png", "metrics_cartpole.md",
+                 "pairwise_cartpole.md", "pairwise_cartpole_last100.md", "table1.md", "table1.tex",
+                 "table2.md", "paper_comparison.md", "verdicts_paper_performance.md",
+                 "sensitivity_paper_performance.tex", "power.md", "stats.json"):
         assert os.path.exists(os.path.join(out, name)), name
     table = open(os.path.join(out, "table_cartpole.md")).read()
     assert "cheb4 seed 2: **diverged**" in table
     assert "cheb8 seed 1: **missing**" in table
     assert "| cheb4 | 5634 | 2/3 |" in table
+    assert "n = 2: 0 per side" in table and "n = 3: 0 per side" in table
     s = json.load(open(os.path.join(out, "stats.json")))
     mlp = s["cells"]["cartpole"]["mlp"]
     assert mlp["n"] == 3
-    assert math.isclose(mlp["mean"], np.mean([np.mean(np.linspace(10, l, 50)) for l in (100, 120, 140)]))
+    assert math.isclose(mlp["metrics"]["last100"]["mean"],
+                        np.mean([np.mean(np.linspace(10, l, 50)) for l in (100, 120, 140)]))
+    assert mlp["metrics"]["greedy_final"]["values"] == [100, 120, 140]
     cheb4 = s["cells"]["cartpole"]["cheb4"]
-    assert cheb4["p_vs_baseline"] == 1.0          # both completed cheb4 runs beat every mlp run
-    assert s["claims"]["cartpole_n4_beats_mlp"]["verdict"] == "reproduced"
-    assert s["claims"]["mountaincar_cheb4_beats_mlp"]["verdict"] == "not run"
+    assert cheb4["vs_baseline"]["p_x_gt_y"] == 1.0       # both cheb4 runs beat every mlp run
+    assert cheb4["vs_baseline"]["p"] == pytest.approx(0.2)   # 2 vs 3: 2 / C(5, 2)
+    fam = s["families"]["paper_performance"]
+    claim = fam["claims"]["cartpole_n4_beats_mlp"]
+    assert claim["verdict"] == "inconclusive"             # 2 vs 3 runs can never reach 0.05
+    assert claim["metrics"]["greedy_final"]["p_holm"] == pytest.approx(0.6)   # 3 x 0.2
+    assert fam["family_size"] == 3                         # the three CartPole claims
+    assert "mountaincar_cheb4_beats_mlp" in fam["not_run"]
+    assert "ablation_controls" not in s["families"]
     pw = open(os.path.join(out, "pairwise_cartpole.md")).read()
-    assert "| cheb4 | 1.00 [1.00, 1.00] ▲ | - |" in pw
-    assert s["pairwise"]["cartpole"]["mlp>cheb4"]["verdict"] == "worse"
+    assert "| cheb4 | 1.00 [1.00, 1.00] | - |" in pw        # p = 0.2: no mark
+    v = open(os.path.join(out, "verdicts_paper_performance.md")).read()
+    assert "CartPole: Ch-DQN N=4 outperforms" in v and "**inconclusive**" in v
+    sens = open(os.path.join(out, "sensitivity_paper_performance.md")).read()
+    assert "greedy final (P) | last 100 (S) | best 100 (S) | last 50 | whole run | greedy AUC" in sens
     tex = open(os.path.join(out, "table_cartpole.tex")).read()
     assert "\\toprule" in tex and "\\bottomrule" in tex
     t1 = open(os.path.join(out, "table1.md")).read()
     assert "| learning rate | 0.00025 |" in t1
     t2 = open(os.path.join(out, "table2.md")).read()
     assert "| CartPole-v1 | mlp | 4610 | 4610 | matches |" in t2
+    comp = open(os.path.join(out, "paper_comparison.md")).read()
+    assert "alpha = 0.05, family-wise" in comp and "## Power" in comp
+
+
+def test_report_regenerates_byte_identically(sweep, tmp_path):
+    a = report.make_report(sweep, str(tmp_path / "a"), paper_path=PAPER, power_sims=2000)
+    b = report.make_report(sweep, str(tmp_path / "b"), paper_path=PAPER, power_sims=2000)
+    names = sorted(os.listdir(a))
+    assert names == sorted(os.listdir(b)) and len(names) > 25
+    match, mismatch, errors = filecmp.cmpfiles(a, b, names, shallow=False)
+    assert not mismatch and not errors
 
 
 def test_report_on_an_empty_folder_fails_clearly(tmp_path):
@@ -206,16 +303,55 @@ def test_report_on_an_empty_folder_fails_clearly(tmp_path):
         report.make_report(str(tmp_path))
 
 
-def test_solve_faster_claim_checks_the_stated_size(sweep):
-    for seed, episode in ((0, 30), (1, 45)):
-        path = os.path.join(sweep, "cartpole", "cheb4", f"seed{seed}", "summary.json")
+def family_of(claim, measure="efficiency"):
+    return {"f": {"title": "t", "measure": measure, "claims": {"c": dict(claim, text="claim")}}}
+
+
+def test_solve_faster_claim_checks_the_stated_size(tmp_path):
+    root = str(tmp_path / "s")
+    os.makedirs(root)
+    for seed in range(6):
+        make_run(root, "mlp", seed, 100 + seed)
+        d = make_run(root, "cheb4", seed, 300 + seed)
+        path = os.path.join(d, "summary.json")
         summary = json.load(open(path))
-        summary["solved_at_episode"] = episode
+        summary["solved_at_episode"] = 30 + seed if seed < 5 else 45
         json.dump(summary, open(path, "w"))
-    groups = cr.group(cr.load_sweep(sweep))
-    claim = {"env": "cartpole", "kind": "solve_faster", "x": "cheb4", "y": "mlp"}
-    assert report.judge_claim(claim, groups)["verdict"] == "reproduced"
-    assert report.judge_claim(dict(claim, x_within=50), groups)["verdict"] == "reproduced"
-    late = report.judge_claim(dict(claim, x_within=40), groups)
-    assert late["verdict"] == "direction reproduced; size not (1/2 cheb4 runs need more than 40 episodes)"
-    assert "2/2 solved, mean 38 episodes" in late["measured"]
+        # cheb4's greedy evaluations reach the threshold at episode 20
+        rewrite(os.path.join(d, "eval.csv"),
+                lambda l: l[:2] + [l[2].replace(f",{300 + seed},0,", ",480,0,")] + l[3:])
+    scores = report.sweep_scores(cr.group(cr.load_sweep(root)))
+    claim = {"env": "cartpole", "kind": "better", "x": "cheb4", "y": "mlp"}
+    j = report.judge_families(family_of(claim), scores)["f"]["claims"]["c"]
+    assert j["metrics"]["first_eval_solve"]["verdict"] == "reproduced"     # 6 vs 6 separated
+    assert j["metrics"]["solve_episode"]["verdict"] == "reproduced"
+    assert j["robust"] == "robust"
+    j = report.judge_families(family_of(dict(claim, x_within=50)), scores)["f"]["claims"]["c"]
+    assert j["verdict"] == "reproduced" and j["metrics"]["solve_episode"]["verdict"] == "reproduced"
+    j = report.judge_families(family_of(dict(claim, x_within=40)), scores)["f"]["claims"]["c"]
+    assert j["verdict"] == "reproduced"                                    # greedy: all at 20
+    late = j["metrics"]["solve_episode"]
+    assert late["verdict"] == "direction reproduced, size not"
+    assert "1/6 cheb4 runs over 40" in late["measured"]
+    assert j["robust"] == "not robust"
+    j = report.judge_families(family_of(dict(claim, kind="less_std")), scores)["f"]["claims"]["c"]
+    assert set(j["metrics"]) == {"first_eval_solve", "solve_episode", "greedy_auc"}
+
+
+def test_unknown_claim_kind_is_an_error(sweep):
+    scores = report.sweep_scores(cr.group(cr.load_sweep(sweep)))
+    with pytest.raises(SystemExit, match="claim kind 'greater'"):
+        report.judge_families(family_of({"env": "cartpole", "kind": "greater", "x": "cheb4",
+                                         "y": "mlp"}, "performance"), scores)
+
+
+def test_committed_claims_file_is_well_formed():
+    paper = cr.read_yaml_file(PAPER)
+    ids = []
+    for fid, fam in paper["families"].items():
+        assert fam["measure"] in ("performance", "efficiency") and fam["title"]
+        for cid, c in fam["claims"].items():
+            ids.append(cid)
+            assert c["kind"] in report.KINDS and c["env"] in cr.ENVS and c["x"] != c["y"]
+            assert c["text"] and ("x_within" not in c or fam["measure"] == "efficiency")
+    assert len(ids) == len(set(ids))

@@ -1,0 +1,152 @@
+"""Per-run metrics, one function each, computed from a run folder's files (chdqn_results.Run).
+
+Final performance (higher is better; returns are the environment's, unshaped):
+  last100       mean return of the last 100 training episodes (epsilon-greedy, epsilon_end):
+                chdqn's `final_score` in summary.json, recomputed from curve.csv
+  last50        mean return of the last 50 training episodes
+  best100       best mean return over 100 consecutive training episodes (summary.json's
+                `best_avg`)
+  whole_run     mean return over every training episode
+  greedy_final  mean of the last 3 greedy (epsilon = 0) evaluation points of eval.csv; the
+                committed runs evaluate every 50 (CartPole, Acrobot) or 100 (MountainCar)
+                episodes with 10 episodes per point, the last point at the end of the run
+  greedy_auc    area under the greedy evaluation curve: the mean of eval_mean over every
+                evaluation point (equally spaced, so the normalised area of the step curve)
+Sample efficiency (episodes; lower is better; a run that never gets there counts as
+budget + 1, worse than any run that does, so the rank tests keep it):
+  solve_episode     the episode at which the trailing 100-episode training mean first reaches
+                    the env's solve threshold (summary.json's `solved_at_episode`)
+  first_eval_solve  the episode of the first greedy evaluation point whose mean reaches the
+                    env's solve threshold
+
+`MEASURES` gives each kind of claim its metrics: the primary one, the secondaries (a verdict is
+"robust" only if it is the same under all of these) and others shown for sensitivity only. The
+roles follow the v2 protocol of issue 13 (greedy final as the primary final-performance
+metric, the training metrics used so far as secondaries).
+"""
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+
+def _returns(run):
+    return np.asarray(run.curve.get("return", []), dtype=float)
+
+
+def _evals(run):
+    return np.asarray(run.evals.get("eval_mean", []), dtype=float)
+
+
+def last_mean(run, k):
+    """Mean return of the last k training episodes (all of them if the run is shorter)."""
+    r = _returns(run)
+    return float(np.mean(r[-k:])) if r.size else math.nan
+
+
+def last100(run):
+    return last_mean(run, 100)
+
+
+def last50(run):
+    return last_mean(run, 50)
+
+
+def best100(run, window=100):
+    """Best mean return over `window` consecutive training episodes (the whole run if shorter).
+
+    Window sums of integer returns are exact, so equal windows of different runs tie exactly."""
+    r = _returns(run)
+    if r.size == 0:
+        return math.nan
+    if r.size <= window:
+        return float(np.mean(r))
+    return float(np.lib.stride_tricks.sliding_window_view(r, window).sum(axis=1).max() / window)
+
+
+def whole_run(run):
+    r = _returns(run)
+    return float(np.mean(r)) if r.size else math.nan
+
+
+def greedy_final(run, points=3):
+    """Mean of the last `points` greedy evaluation points."""
+    e = _evals(run)
+    return float(np.mean(e[-points:])) if e.size else math.nan
+
+
+def greedy_auc(run):
+    """Mean of eval_mean over every greedy evaluation point."""
+    e = _evals(run)
+    return float(np.mean(e)) if e.size else math.nan
+
+
+def solve_episode(run):
+    """summary.json's solved_at_episode, or budget + 1 if the run never solved."""
+    v = run.summary.get("solved_at_episode")
+    return float(v) if v is not None else float(run.budget_episodes + 1)
+
+
+def first_eval_solve(run):
+    """Episode of the first greedy evaluation point at or above the solve threshold, or
+    budget + 1 if none is."""
+    e = _evals(run)
+    ep = np.asarray(run.evals.get("episode", []), dtype=float)
+    hit = np.flatnonzero(e >= run.solve_threshold)
+    return float(ep[hit[0]]) if hit.size else float(run.budget_episodes + 1)
+
+
+@dataclass(frozen=True)
+class Metric:
+    name: str
+    title: str                       # short column title
+    definition: str                  # one line, for the report
+    higher_is_better: bool
+    value: Callable                  # Run -> float
+    episodes: bool = False           # an episode count (with the budget + 1 convention)
+
+
+METRICS = {m.name: m for m in [
+    Metric("greedy_final", "greedy final", "mean of the last 3 greedy evaluation points "
+           "(epsilon = 0)", True, greedy_final),
+    Metric("last100", "last 100", "mean return of the last 100 training episodes "
+           "(chdqn's final_score)", True, last100),
+    Metric("best100", "best 100", "best mean return over 100 consecutive training episodes",
+           True, best100),
+    Metric("last50", "last 50", "mean return of the last 50 training episodes", True, last50),
+    Metric("whole_run", "whole run", "mean return over all training episodes", True,
+           whole_run),
+    Metric("greedy_auc", "greedy AUC", "mean greedy evaluation return over every evaluation "
+           "point (area under the greedy curve)", True, greedy_auc),
+    Metric("first_eval_solve", "first greedy solve", "episode of the first greedy evaluation "
+           "point at the solve threshold (never: budget + 1)", False, first_eval_solve, True),
+    Metric("solve_episode", "training solve", "episode at which the 100-episode training mean "
+           "reaches the solve threshold (never: budget + 1)", False, solve_episode, True),
+]}
+
+MEASURES = {
+    "performance": {"primary": "greedy_final", "secondary": ["last100", "best100"],
+                    "other": ["last50", "whole_run", "greedy_auc"]},
+    "efficiency": {"primary": "first_eval_solve", "secondary": ["solve_episode"],
+                   "other": ["greedy_auc"]},
+}
+
+
+def measure_metrics(measure):
+    """[(metric name, role)] for a measure, primary first."""
+    m = MEASURES[measure]
+    return ([(m["primary"], "primary")] + [(s, "secondary") for s in m["secondary"]]
+            + [(o, "other") for o in m["other"]])
+
+
+def values(runs, metric):
+    """The metric over runs (np.array, in the runs' order)."""
+    return np.array([METRICS[metric].value(r) for r in runs], dtype=float)
+
+
+def oriented(x, metric):
+    """Scores oriented so that higher is better (episode counts negated)."""
+    x = np.asarray(x, dtype=float)
+    return x if METRICS[metric].higher_is_better else -x
