@@ -13,7 +13,8 @@ Final performance (higher is better; returns are the environment's, unshaped):
   greedy_auc    area under the greedy evaluation curve: the mean of eval_mean over every
                 evaluation point (equally spaced, so the normalised area of the step curve)
 Sample efficiency (episodes; lower is better; a run that never gets there counts as
-budget + 1, worse than any run that does, so the rank tests keep it):
+budget + 1 (infinity when the budget is in steps, where budget + 1 could undercut a solve
+elsewhere), worse than any run that does, so the rank tests keep it):
   solve_episode     the episode at which the trailing 100-episode training mean first reaches
                     the env's solve threshold (summary.json's `solved_at_episode`)
   first_eval_solve  the episode of the first greedy evaluation point whose mean reaches the
@@ -83,19 +84,36 @@ def greedy_auc(run):
     return float(np.mean(e)) if e.size else math.nan
 
 
+def _never(run):
+    """The value of a run that never solves: budget + 1 episodes, or infinity for a step budget."""
+    episodes = (run.config.get("budget") or {}).get("episodes") or 0
+    return float(episodes) + 1 if episodes else math.inf
+
+
+def solved_in_training(run):
+    return run.summary.get("solved_at_episode") is not None
+
+
 def solve_episode(run):
-    """summary.json's solved_at_episode, or budget + 1 if the run never solved."""
+    """summary.json's solved_at_episode, or `_never` if the run never solved."""
     v = run.summary.get("solved_at_episode")
-    return float(v) if v is not None else float(run.budget_episodes + 1)
+    return float(v) if v is not None else _never(run)
+
+
+def _first_greedy_hit(run):
+    hit = np.flatnonzero(_evals(run) >= run.solve_threshold)
+    return int(hit[0]) if hit.size else None
+
+
+def solved_greedy(run):
+    return _first_greedy_hit(run) is not None
 
 
 def first_eval_solve(run):
     """Episode of the first greedy evaluation point at or above the solve threshold, or
-    budget + 1 if none is."""
-    e = _evals(run)
-    ep = np.asarray(run.evals.get("episode", []), dtype=float)
-    hit = np.flatnonzero(e >= run.solve_threshold)
-    return float(ep[hit[0]]) if hit.size else float(run.budget_episodes + 1)
+    `_never` if none is."""
+    i = _first_greedy_hit(run)
+    return float(run.evals["episode"][i]) if i is not None else _never(run)
 
 
 @dataclass(frozen=True)
@@ -105,7 +123,7 @@ class Metric:
     definition: str                  # one line, for the report
     higher_is_better: bool
     value: Callable                  # Run -> float
-    episodes: bool = False           # an episode count (with the budget + 1 convention)
+    solved: Callable = None          # for episode counts: Run -> did it get there at all
 
 
 METRICS = {m.name: m for m in [
@@ -121,9 +139,9 @@ METRICS = {m.name: m for m in [
     Metric("greedy_auc", "greedy AUC", "mean greedy evaluation return over every evaluation "
            "point (area under the greedy curve)", True, greedy_auc),
     Metric("first_eval_solve", "first greedy solve", "episode of the first greedy evaluation "
-           "point at the solve threshold (never: budget + 1)", False, first_eval_solve, True),
+           "point at the solve threshold (never: budget + 1)", False, first_eval_solve, solved_greedy),
     Metric("solve_episode", "training solve", "episode at which the 100-episode training mean "
-           "reaches the solve threshold (never: budget + 1)", False, solve_episode, True),
+           "reaches the solve threshold (never: budget + 1)", False, solve_episode, solved_in_training),
 ]}
 
 MEASURES = {
@@ -150,3 +168,8 @@ def oriented(x, metric):
     """Scores oriented so that higher is better (episode counts negated)."""
     x = np.asarray(x, dtype=float)
     return x if METRICS[metric].higher_is_better else -x
+
+
+def is_episodes(metric):
+    """Whether the metric is an episode count (with the never-solved convention)."""
+    return METRICS[metric].solved is not None

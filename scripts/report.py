@@ -47,6 +47,8 @@ CI_METRICS = PAIRWISE_METRICS
 
 
 def fmt(x, digits=1):
+    if x is not None and x == math.inf:
+        return "never"
     if x is None or (isinstance(x, float) and not math.isfinite(x)):
         return "-"
     return f"{x:.{digits}f}"
@@ -116,16 +118,16 @@ def cell_stats(runs, scores, base):
     }
     for name, metric in mt.METRICS.items():
         v = scores[name]
-        v = v[np.isfinite(v)]
-        cell = {"values": v.tolist(),
-                "mean": float(np.mean(v)) if v.size else math.nan,
-                "std": float(np.std(v, ddof=1)) if v.size > 1 else math.nan,
-                "iqm": stats.iqm(v) if v.size else math.nan}
+        v = v[~np.isnan(v)]
+        with np.errstate(invalid="ignore"):   # "never" (inf) episode counts: std is NaN
+            cell = {"values": v.tolist(),
+                    "mean": float(np.mean(v)) if v.size else math.nan,
+                    "std": float(np.std(v, ddof=1)) if v.size > 1 else math.nan,
+                    "iqm": stats.iqm(v) if v.size else math.nan}
         if name in CI_METRICS:
             cell["iqm_ci"] = stats.bootstrap_ci(v, stats.iqm, "iqm")
-        if metric.episodes:
-            budget = max((r.budget_episodes for r in done), default=0)
-            solved = v[v <= budget]
+        if metric.solved is not None:
+            solved = scores[name][[bool(metric.solved(r)) for r in done]] if done else v
             cell["solved"] = int(solved.size)
             cell["median"] = float(np.median(v)) if v.size else math.nan
             cell["solved_mean"] = float(np.mean(solved)) if solved.size else math.nan
@@ -303,7 +305,7 @@ def metrics_table(env, models, st, out_dir):
         row = [m, st[m]["n"]]
         for n in names:
             cell = mm[n]
-            if mt.METRICS[n].episodes:
+            if mt.is_episodes(n):
                 row.append(f"median {fmt(cell['median'], 0)}; {cell['solved']}/{st[m]['n']} solved")
             else:
                 row.append(mean_std(cell))
@@ -316,7 +318,7 @@ def metrics_table(env, models, st, out_dir):
 def pairwise_table(env, models, scores, metric, out_dir):
     """P(row > column) under `metric`, 95% bootstrap CI, unadjusted exact p marks."""
     order = model_order(models)
-    sc = {m: mt.oriented(scores[m][metric][np.isfinite(scores[m][metric])], metric) for m in order}
+    sc = {m: mt.oriented(scores[m][metric][~np.isnan(scores[m][metric])], metric) for m in order}
     header = ["P(row > column)"] + order
     rows, data = [], {}
     for x in order:
@@ -412,19 +414,24 @@ KINDS = {"better": "better", "no_difference": "equal", "less_std": "better"}
 
 def claim_scores(kind, metric, x, y):
     """The two samples a claim compares, oriented so that higher supports the claim's X."""
-    x, y = x[np.isfinite(x)], y[np.isfinite(y)]
+    x, y = x[~np.isnan(x)], y[~np.isnan(y)]
     if kind == "less_std":   # tighter = closer to its own median
+        never = np.isinf(np.concatenate([x, y]))
+        if never.any():      # "never" (step budgets): one past the latest finite value
+            cap = np.max(np.abs(np.concatenate([x, y])[~never]), initial=0.0) + 1
+            x, y = np.clip(x, -cap, cap), np.clip(y, -cap, cap)
         return -np.abs(x - np.median(x)), -np.abs(y - np.median(y))
     return mt.oriented(x, metric), mt.oriented(y, metric)
 
 
 def describe(kind, metric, x, y, xl, yl):
     """What was measured, in the claim's units."""
-    x, y = x[np.isfinite(x)], y[np.isfinite(y)]
+    x, y = x[~np.isnan(x)], y[~np.isnan(y)]
     if kind == "less_std":
-        return (f"sd {xl} {fmt(np.std(x, ddof=1) if x.size > 1 else math.nan)} vs {yl} "
-                f"{fmt(np.std(y, ddof=1) if y.size > 1 else math.nan)}")
-    if mt.METRICS[metric].episodes:
+        with np.errstate(invalid="ignore"):
+            return (f"sd {xl} {fmt(np.std(x, ddof=1) if x.size > 1 else math.nan)} vs {yl} "
+                    f"{fmt(np.std(y, ddof=1) if y.size > 1 else math.nan)}")
+    if mt.is_episodes(metric):
         return f"median {xl} {fmt(np.median(x), 0)} vs {yl} {fmt(np.median(y), 0)} episodes"
     return f"{xl} {fmt(np.mean(x))} vs {yl} {fmt(np.mean(y))}"
 
@@ -453,15 +460,15 @@ def judge_families(families, scores):
                 sx, sy = claim_scores(c["kind"], metric, xv, yv)
                 kinds.append(KINDS[c["kind"]])
                 within = c.get("x_within")
-                sizes.append(None if within is None or not mt.METRICS[metric].episodes
-                             else bool(np.all(xv[np.isfinite(xv)] <= float(within))))
+                sizes.append(None if within is None or not mt.is_episodes(metric)
+                             else bool(np.all(xv[~np.isnan(xv)] <= float(within))))
                 if sx.size == 0 or sy.size == 0:
                     comps.append(None)
                     continue
                 comp = stats.compare(sx, sy)
                 comp["measured"] = describe(c["kind"], metric, xv, yv, c["x"], c["y"])
-                if within is not None and mt.METRICS[metric].episodes:
-                    late = int(np.sum(xv[np.isfinite(xv)] > float(within)))
+                if within is not None and mt.is_episodes(metric):
+                    late = int(np.sum(xv[~np.isnan(xv)] > float(within)))
                     comp["measured"] += f"; {late}/{sx.size} {c['x']} runs over {within}"
                 comps.append(comp)
             judged = stats.judge_family(comps, kinds, sizes)
@@ -519,7 +526,7 @@ def sensitivity_table(fid, fam, out_dir):
         rows.append(row + [r["robust"]])
     notes = ("(P) primary, (S) secondary: a verdict is robust only if these agree; the other "
              "columns are shown for sensitivity. Holm runs over the family within each column.")
-    if any(not mt.METRICS[m].episodes for m, _ in roles) and fam["measure"] == "efficiency":
+    if any(not mt.is_episodes(m) for m, _ in roles) and fam["measure"] == "efficiency":
         notes += (" Greedy AUC is not an episode count: under it a claim's stated size is not "
                   "checked, only its direction.")
     return write_table(os.path.join(out_dir, f"sensitivity_{fid}"), header, rows,

@@ -62,7 +62,18 @@ def test_episode_metrics_count_never_as_budget_plus_one():
                         threshold=-110.0)
     assert mt.solve_episode(run) == 1234.0
     assert mt.first_eval_solve(run) == 200.0
+    assert mt.solved_in_training(run) and mt.solved_greedy(run)
     assert mt.oriented([1234.0, 2001.0], "solve_episode").tolist() == [-1234.0, -2001.0]
+    assert mt.is_episodes("solve_episode") and not mt.is_episodes("greedy_auc")
+
+
+def test_a_step_budget_never_solved_is_infinite():
+    """With a budget in steps, runs end at different episodes: budget + 1 would let an
+    unsolved run (episode 143) look faster than a solved one (episode 150)."""
+    run = hand_made_run(np.zeros(142), [(142, 20.0)], solved_at=None)
+    run.config["budget"] = {"episodes": 0, "steps": 2500}
+    assert mt.solve_episode(run) == math.inf and mt.first_eval_solve(run) == math.inf
+    assert not mt.solved_in_training(run) and not mt.solved_greedy(run)
     assert mt.oriented([1.0], "last100").tolist() == [1.0]
 
 
