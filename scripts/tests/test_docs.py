@@ -1,0 +1,79 @@
+"""docs/reproduction.md against the regenerated reports: the verdict rule is quoted verbatim,
+copied tables are still what the reports say, composed tables use only the reports' numbers,
+and every figure and report file it points to exists."""
+
+import os
+import re
+import sys
+
+import pytest
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
+import stats  # noqa: E402
+
+ROOT = os.path.join(os.path.dirname(__file__), "..", "..")
+DOC = os.path.join(ROOT, "docs", "reproduction.md")
+MARKER = re.compile(r"<!-- (copied|numbers) from ((?:results/\S+ )+)-->")
+NUMBER = re.compile(r"\d+(?:\.\d+)?(?:e-?\d+)?")
+
+
+def doc_text():
+    with open(DOC, encoding="utf-8") as f:
+        return f.read()
+
+
+def read(path):
+    with open(os.path.join(ROOT, path), encoding="utf-8") as f:
+        return f.read()
+
+
+def marked_tables():
+    """[(kind, [source paths], [table rows])] for every marker in the doc."""
+    lines = doc_text().splitlines()
+    out = []
+    for i, line in enumerate(lines):
+        m = MARKER.search(line)
+        if not m:
+            continue
+        rows = []
+        for row in lines[i + 1:]:
+            if not row.startswith("|"):
+                break
+            rows.append(row)
+        out.append((m.group(1), m.group(2).split(), rows))
+    return out
+
+
+def test_the_doc_quotes_the_verdict_rule():
+    def words(text):
+        return " ".join(text.replace("\n>", "\n").split())
+    assert words(stats.VERDICT_RULE) in words(doc_text())
+
+
+def test_the_doc_has_marked_tables():
+    kinds = [k for k, _, rows in marked_tables() if rows]
+    assert kinds.count("copied") >= 5 and kinds.count("numbers") >= 3
+
+
+@pytest.mark.parametrize("kind, sources, rows", marked_tables())
+def test_marked_tables_match_their_reports(kind, sources, rows):
+    assert rows, f"no table after the marker for {sources}"
+    texts = [read(s) for s in sources]
+    if kind == "copied":
+        source_rows = {r for t in texts for r in t.splitlines() if r.startswith("|")}
+        for row in rows:
+            assert row in source_rows, f"{row!r} is not in {sources}: regenerate the doc's table"
+        return
+    numbers = {n for t in texts for n in NUMBER.findall(t)}
+    for row in rows[2:]:
+        for n in NUMBER.findall(row.replace("−", "-")):
+            assert n in numbers, f"{n} in {row!r} is not in {sources}"
+
+
+def test_paths_the_doc_names_exist():
+    text = doc_text()
+    paths = set(re.findall(r"\(\.\./(results/[^)\s]+)\)", text))
+    paths |= set(re.findall(r"`(results/[^`\s<]+\.(?:md|png|json))`", text))
+    assert len(paths) > 10
+    for p in sorted(paths):
+        assert os.path.exists(os.path.join(ROOT, p)), p
