@@ -286,8 +286,8 @@ def env_table(env, models, st, out_dir):
     for m in model_order(models):
         for seed, status in sorted(st[m]["not_counted"].items()):
             if status.startswith("excluded: "):
-                dropped.append(f"- {m} seed {seed}: **excluded**: {status[10:]} (summary.json "
-                               f"says completed; not in the statistics)")
+                dropped.append(f"- {m} seed {seed}: **excluded**: {status[10:]} (not in the "
+                               f"statistics)")
             else:
                 dropped.append(f"- {m} seed {seed}: **{status}** (not in the statistics)")
     if dropped:
@@ -626,10 +626,10 @@ def make_report(root, out_dir=None, window=20, paper_path=None, power_sims=20_00
     n_used = sum(r.usable for r in runs)
     parts = [f"# Report: {os.path.basename(os.path.normpath(root))}", "",
              f"Runs: {len(runs)} planned or found; {n_used} completed and used, "
-             f"{sum(r.status == 'diverged' for r in runs)} diverged, "
+             f"{sum(r.status == 'diverged' and not r.excluded for r in runs)} diverged, "
              f"{len(excluded)} excluded (files disagree with summary.json), "
-             f"{sum(r.status not in ('completed', 'diverged') for r in runs)} missing or "
-             f"unfinished. Primary metric: {mt.METRICS[PRIMARY].title} "
+             f"{sum(r.status not in ('completed', 'diverged') and not r.excluded for r in runs)} "
+             f"missing or unfinished. Primary metric: {mt.METRICS[PRIMARY].title} "
              f"({mt.METRICS[PRIMARY].definition}).", ""]
     if excluded:
         parts += ["## Excluded runs", "",

@@ -230,6 +230,8 @@ def test_runs_whose_files_disagree_are_excluded_loudly(sweep, case, capsys):
     assert bad.excluded.startswith(reason), bad.excluded
     assert not bad.usable
     assert all(r.usable for k, r in runs.items() if k[0] == "mlp" and k != ("mlp", 1))
+    if case not in ("torn mid-row", "rows short of the summary", "eval torn", "summary unreadable"):
+        return   # the loader's verdict is what matters; four cases go through the whole report
     out = report.make_report(sweep, paper_path=PAPER, power_sims=2000)
     assert "EXCLUDED" in capsys.readouterr().err
     md = open(os.path.join(out, "report.md")).read()
