@@ -478,7 +478,7 @@ def judge_families(families, scores):
         for r in results.values():
             core = [r["metrics"][m]["verdict"] for m, role in roles if role != "other"]
             r["verdict"] = r["metrics"][roles[0][0]]["verdict"]
-            r["robust"] = stats.robust(core)
+            r["robust"] = "n/a" if "no data" in core else stats.robust(core)
         out[fid] = {"title": fam.get("title", fid), "measure": measure,
                     "family_size": sum(1 for r in results.values()
                                        if r["metrics"][roles[0][0]]["verdict"] != "no data"),

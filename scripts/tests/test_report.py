@@ -300,6 +300,21 @@ def test_report_regenerates_byte_identically(sweep, tmp_path):
     assert not mismatch and not errors
 
 
+def test_a_cell_without_completed_runs_gives_no_data(sweep):
+    for seed in (0, 1, 2):
+        path = os.path.join(sweep, "cartpole", "cheb4", f"seed{seed}", "summary.json")
+        summary = json.load(open(path))
+        summary["status"] = "interrupted"
+        json.dump(summary, open(path, "w"))
+    out = report.make_report(sweep, paper_path=PAPER, power_sims=2000)
+    s = json.load(open(os.path.join(out, "stats.json")))
+    claim = s["families"]["paper_performance"]["claims"]["cartpole_n4_beats_mlp"]
+    assert claim["verdict"] == "no data" and claim["robust"] == "n/a"
+    assert s["families"]["paper_performance"]["family_size"] == 1      # only mlp vs cheb8 left
+    table = open(os.path.join(out, "table_cartpole.md")).read()
+    assert "cheb4 seed 0: **interrupted** (not in the statistics)" in table
+
+
 def test_report_on_an_empty_folder_fails_clearly(tmp_path):
     with pytest.raises(SystemExit, match="no run folders"):
         report.make_report(str(tmp_path))
