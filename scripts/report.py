@@ -566,8 +566,8 @@ def metric_definitions(counts):
         lines.append(f"| {m.title} (`{name}`) | {m.definition} | {'; '.join(roles)} |")
     return "\n".join(lines + ["", iqm_note(counts) + ".",
                               "Episode counts are oriented so that fewer is better; a run that "
-                              "never solves counts as budget + 1 (worse than any solve, tied "
-                              "with every other unsolved run)."])
+                              "never solves counts as budget + 1 (infinity when the budget is in "
+                              "steps): worse than any solve, tied with every other unsolved run."])
 
 
 def paper_scores(groups, st, paper, out_dir):
