@@ -35,6 +35,7 @@ ENVS = {
     "cartpole": "CartPole-v1",
     "mountaincar": "MountainCar-v0",
     "acrobot": "Acrobot-v1",
+    "pendulum": "Pendulum-v1",
 }
 
 
