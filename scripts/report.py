@@ -125,7 +125,7 @@ def cell_stats(runs, scores, base):
                     "std": float(np.std(v, ddof=1)) if v.size > 1 else math.nan,
                     "iqm": stats.iqm(v) if v.size else math.nan}
         if name in CI_METRICS:
-            cell["iqm_ci"] = stats.bootstrap_ci(v, stats.iqm, "iqm")
+            cell["iqm_ci"] = stats.iqm_ci(v)
         if metric.solved is not None:
             solved = scores[name][[bool(metric.solved(r)) for r in done]] if done else v
             cell["solved"] = int(solved.size)
@@ -137,7 +137,7 @@ def cell_stats(runs, scores, base):
         x, y = x[np.isfinite(x)], y[np.isfinite(y)]
         if x.size and y.size:
             out["vs_baseline"] = {"metric": PRIMARY, "p_x_gt_y": stats.prob_improvement(x, y),
-                                  "ci": stats.prob_improvement_ci(x, y), "p": stats.exact_p(x, y)}
+                                  "ci": stats.prob_improvement_ci(x, y), "p": stats.p_value(x, y)}
     return out
 
 
@@ -328,7 +328,7 @@ def pairwise_table(env, models, scores, metric, out_dir):
                 row.append("-")
                 continue
             c = {"p_x_gt_y": stats.prob_improvement(sc[x], sc[y]),
-                 "ci": stats.prob_improvement_ci(sc[x], sc[y]), "p": stats.exact_p(sc[x], sc[y])}
+                 "ci": stats.prob_improvement_ci(sc[x], sc[y]), "p": stats.p_value(sc[x], sc[y])}
             data[f"{x}>{y}"] = c
             mark = (" ▲" if c["p_x_gt_y"] > 0.5 else " ▼") if c["p"] < stats.ALPHA else ""
             row.append(f"{c['p_x_gt_y']:.2f} {fmt_ci(c['ci'], 2)}{mark}")

@@ -5,6 +5,12 @@ that higher is better (report.py negates "episodes to solve" before it gets here
 
 * P(X > Y): the probability that a run of X scores above a run of Y, ties counting 1/2, i.e. the
   Mann-Whitney U statistic / (n m) (Vargha and Delaney's A). 0.5 means no difference.
+* `p_value`: the two-sided p-value of P(X > Y) = 1/2 that the verdicts use: `exact_p` when
+  both samples have at most EXACT_MAX = 50 runs, else `asymptotic_p` (the normal
+  approximation of the Mann-Whitney U with tie and continuity corrections,
+  scipy.stats.mannwhitneyu(method="asymptotic")). The two agree closely where both are computed
+  (tested at n = 30-50 per side, with and without ties), and exact enumeration is infeasible at
+  sweep scale (1,000 runs per side with ties: a 24 GB table).
 * `exact_p`: its exact two-sided p-value under the permutation null (X and Y exchangeable).
   Without ties: scipy.stats.mannwhitneyu(method="exact"). With ties scipy's "exact" ignores
   them, so we compute the exact permutation distribution of the midrank sum (conditional on the
@@ -27,12 +33,24 @@ that higher is better (report.py negates "episodes to solve" before it gets here
   distributions come out equivalent, by simulation (normal shift model).
 * `verdict`: the only place numbers become verdict words (the rule is in its docstring).
 
-Bootstrap intervals are descriptive; verdicts come from the exact p-values and the TOST only.
+Bootstrap intervals are descriptive; verdicts come from the p-values and the TOST only.
+
+Cost at sweep scale (1,000 runs per model): P(X > Y), the placements and the bootstrap of
+P(X > Y) run in O(n + m) per resample from sorted samples and per-resample counts, with the same
+draws and bit-identical results as the pair-matrix forms they replace; the IQM bootstrap of more
+than EXACT_MAX runs computes each resample's trimmed mean from its counts (the same resamples
+as `bootstrap_ci`, equal to scipy's trim_mean up to float rounding). Expensive results (bootstrap
+intervals, the power table) are memoised by a hash of their inputs and of this file (`memoised`):
+report.py keeps them in <sweep>/.stats_cache.json, and `deferred` collects a whole report's
+misses first so that they can be computed in parallel.
 """
 
+import contextlib
 import functools
 import hashlib
+import json
 import math
+import os
 
 import numpy as np
 from scipy import special
@@ -41,6 +59,113 @@ from scipy import stats as sps
 ALPHA = 0.05
 MARGIN = (0.36, 0.64)   # equivalence margin on P(X > Y): Vargha-Delaney "medium", A = 0.64
 N_BOOT = 20_000
+EXACT_MAX = 50          # exact p-values (and index-gathering IQM bootstraps) up to 50 runs per side
+CHUNK = 1 << 19         # elements per block in the blocked bootstrap loops (~4 MB of float64)
+
+
+# ------------------------------------------------------------------------------------ memo
+def _source_hash():
+    with open(os.path.abspath(__file__), "rb") as f:
+        return hashlib.sha256(f.read()).hexdigest()[:16]
+
+
+CODE_VERSION = _source_hash()   # memo entries made by other code are not reused
+_memo = {}                      # key -> result of a memoised function
+_used = set()                   # keys looked up or computed in this process (what is saved)
+_pending = None                 # while `deferred` records: key -> (function name, args)
+_memoised = {}                  # function name -> the undecorated function
+
+
+def _key_part(a):
+    if isinstance(a, np.ndarray):
+        return b"a%s%s|" % (str(a.dtype).encode(), str(a.shape).encode()) + a.tobytes()
+    if isinstance(a, bytes):
+        return b"b%d|" % len(a) + a
+    return b"r" + repr(a).encode() + b"|"
+
+
+def memoised(placeholder):
+    """Memoise a deterministic function of arrays, bytes and plain values by a SHA-256 of its
+    name, its arguments and CODE_VERSION. While `deferred` is recording, a miss is recorded and
+    `placeholder` returned instead of computing."""
+    def wrap(fn):
+        name = fn.__name__
+        _memoised[name] = fn
+
+        @functools.wraps(fn)
+        def call(*args):
+            h = hashlib.sha256(CODE_VERSION.encode() + name.encode())
+            for a in args:
+                h.update(_key_part(a))
+            key = h.hexdigest()
+            _used.add(key)
+            if key in _memo:
+                return _memo[key]
+            if _pending is not None:
+                _pending[key] = (name, args)
+                return placeholder
+            _memo[key] = fn(*args)
+            return _memo[key]
+        return call
+    return wrap
+
+
+def _compute(item):
+    key, (name, args) = item
+    return key, _memoised[name](*args)
+
+
+@contextlib.contextmanager
+def deferred(pool=None):
+    """Inside the block, memoised functions record their misses and return placeholders; on
+    exit the misses are computed (with `pool.imap_unordered` if a pool is given) and memoised, so
+    running the same code again returns real results without recomputing anything."""
+    global _pending
+    _pending = {}
+    try:
+        yield
+        items = sorted(_pending.items(), key=lambda kv: kv[1][0] != "power_table")
+    finally:
+        _pending = None
+    results = (pool.imap_unordered(_compute, items) if pool is not None and len(items) > 1
+               else map(_compute, items))
+    for key, value in results:
+        _memo[key] = value
+
+
+def _jsonable(v):
+    return list(v) if isinstance(v, tuple) else v
+
+
+def load_memo(path):
+    """Adds the entries of a memo file written by `save_memo` with this CODE_VERSION."""
+    try:
+        with open(path, encoding="utf-8") as f:
+            data = json.load(f)
+    except (OSError, ValueError):
+        return 0
+    if data.get("code") != CODE_VERSION:
+        return 0
+    for key, (kind, value) in data.get("entries", {}).items():
+        _memo.setdefault(key, tuple(value) if kind == "tuple" else value)
+    return len(data.get("entries", {}))
+
+
+def save_memo(path):
+    """Writes the entries used in this process (looked up or computed) to `path`, atomically;
+    entries nobody asked for any more are dropped. Returns False if the file cannot be written."""
+    entries = {k: ["tuple" if isinstance(_memo[k], tuple) else "value", _jsonable(_memo[k])]
+               for k in sorted(_used) if k in _memo}
+    tmp = f"{path}.{os.getpid()}.tmp"
+    try:
+        with open(tmp, "w", encoding="utf-8") as f:
+            json.dump({"code": CODE_VERSION, "entries": entries}, f)
+        os.replace(tmp, path)
+    except OSError:
+        with contextlib.suppress(OSError):
+            os.remove(tmp)
+        return False
+    return True
 
 
 # ------------------------------------------------------------------------------------ seeding
@@ -78,12 +203,22 @@ def iqm(x, axis=None):
     return sps.trim_mean(x, 0.25, axis=axis)
 
 
+def _below_and_tied(x, y):
+    """For y sorted (x in any order): how many y lie below each x_i, and how many equal it."""
+    lo = np.searchsorted(y, x, "left")
+    return lo, np.searchsorted(y, x, "right") - lo
+
+
 def prob_improvement(x, y):
-    """P(X > Y) = mean over all pairs of [x > y] + 1/2 [x == y] (= U / (n m))."""
+    """P(X > Y) = mean over all pairs of [x > y] + 1/2 [x == y] (= U / (n m)).
+
+    From the sorted samples in O((n + m) log m): the pair sum is an exact multiple of 1/2, so the
+    value is bit-identical to averaging the n x m pair matrix."""
     x, y = _sample(x), _sample(y)
     if x.size == 0 or y.size == 0:
         return math.nan
-    return float(np.mean((x[:, None] > y[None, :]) + 0.5 * (x[:, None] == y[None, :])))
+    below, tied = _below_and_tied(x, y)
+    return float((below.sum() + 0.5 * tied.sum()) / (x.size * y.size))
 
 
 # ------------------------------------------------------------------------------ exact p-value
@@ -118,12 +253,42 @@ def exact_p(x, y):
     if np.unique(pooled).size == pooled.size:
         return float(sps.mannwhitneyu(x, y, alternative="two-sided", method="exact").pvalue)
     ranks2 = np.rint(2 * sps.rankdata(pooled)).astype(np.int64)   # doubled midranks: integers
+    cells = (n + 1) * (int(np.sort(ranks2)[::-1][:n].sum()) + 1)
+    if cells > 5e7:
+        raise ValueError(f"exact_p: {n} vs {m} tied runs need a {8 * cells / 1e9:.1f} GB table; "
+                         f"use p_value (normal approximation beyond {EXACT_MAX} runs per side)")
     observed = int(ranks2[:n].sum())
     counts = _subset_sum_counts(ranks2, n)
     total = special.comb(n + m, n)
     less = counts[:observed + 1].sum() / total
     greater = counts[observed:].sum() / total
     return float(min(1.0, 2 * min(less, greater)))
+
+
+def asymptotic_p(x, y):
+    """Two-sided p of P(X > Y) = 1/2 from the normal approximation of the Mann-Whitney U, with
+    the tie correction of its variance and a continuity correction of 1/2:
+    scipy.stats.mannwhitneyu(method="asymptotic"). 1 when every value is tied."""
+    x, y = _sample(x), _sample(y)
+    if x.size == 0 or y.size == 0:
+        return math.nan
+    if x[0] == x[-1] == y[0] == y[-1]:
+        return 1.0
+    return float(sps.mannwhitneyu(x, y, alternative="two-sided", method="asymptotic").pvalue)
+
+
+def p_method(n, m):
+    """Which p-value `p_value` gives for n vs m runs: "exact" or "normal approximation"."""
+    return "exact" if max(n, m) <= EXACT_MAX else "normal approximation"
+
+
+def p_value(x, y):
+    """The p-value the verdicts use: `exact_p` up to EXACT_MAX = 50 runs per side, else
+    `asymptotic_p` (`p_method` names which)."""
+    x, y = _sample(x), _sample(y)
+    if p_method(x.size, y.size) == "exact":
+        return exact_p(x, y)
+    return asymptotic_p(x, y)
 
 
 # ----------------------------------------------------------------------------- Holm-Bonferroni
@@ -145,7 +310,15 @@ def holm(pvalues):
 
 # --------------------------------------------------------------------------- equivalence test
 def _placements(x, y):
-    """Per-run placements: px[i] = P(x_i > Y) and py[j] = P(y_j < X), ties 1/2 (..., n) (..., m)."""
+    """Per-run placements: px[i] = P(x_i > Y) and py[j] = P(y_j < X), ties 1/2 (..., n) (..., m).
+
+    1-D samples take O((n + m) log) counts (bit-identical: the sums are exact multiples of
+    1/2); stacks of samples (the power simulation) the pair matrix."""
+    if x.ndim == 1 and y.ndim == 1:
+        below, tied = _below_and_tied(x, np.sort(y))
+        xs = np.sort(x)
+        above, y_tied = _below_and_tied(-y, -xs[::-1])
+        return (below + 0.5 * tied) / y.size, (above + 0.5 * y_tied) / x.size
     gt = (x[..., :, None] > y[..., None, :]) + 0.5 * (x[..., :, None] == y[..., None, :])
     return gt.mean(axis=-1), gt.mean(axis=-2)
 
@@ -210,11 +383,35 @@ def _resample(x, rng, n_boot):
     return x[rng.integers(0, x.size, size=(n_boot, x.size))]
 
 
+def _draw_indices(n, rng, n_boot):
+    """The uniform indices of n_boot resamples of size n, (n_boot, n), in one call (the
+    generator's stream then does not depend on how the caller blocks its work). numpy draws the
+    same values for int32 as for `_resample`'s int64 (one 32-bit path for bounds below 2^32;
+    tested), in half the memory."""
+    return rng.integers(0, n, size=(n_boot, n), dtype=np.int32)
+
+
+def _counts(idx, n):
+    """How often each of n runs is drawn in each row of idx: (rows, n) int64."""
+    rows = idx.shape[0]
+    flat = idx + (n * np.arange(rows, dtype=np.int64))[:, None]
+    return np.bincount(flat.ravel(), minlength=rows * n).reshape(rows, n)
+
+
+def _blocks(n_boot, n):
+    """Row ranges of about CHUNK elements each (fresh multi-MB arrays cost page faults)."""
+    step = max(1, CHUNK // max(n, 1))
+    return [(s, min(s + step, n_boot)) for s in range(0, n_boot, step)]
+
+
 def _resample_counts(n, rng, n_boot):
     """How often each of n runs is drawn in each of n_boot resamples of size n, (n_boot, n)
     (the multinomial counts, from uniform indices: numpy's multinomial is 20x slower)."""
-    idx = rng.integers(0, n, size=(n_boot, n), dtype=np.int32) + n * np.arange(n_boot)[:, None]
-    return np.bincount(idx.ravel(), minlength=n_boot * n).reshape(n_boot, n).astype(float)
+    idx = _draw_indices(n, rng, n_boot)
+    out = np.empty((n_boot, n))
+    for a, b in _blocks(n_boot, n):
+        out[a:b] = _counts(idx[a:b], n)
+    return out
 
 
 def bootstrap_ci(x, stat, name, n_boot=N_BOOT):
@@ -228,13 +425,44 @@ def bootstrap_ci(x, stat, name, n_boot=N_BOOT):
     return _percentile_ci(stat(_resample(x, data_rng(name, x), n_boot), axis=1))
 
 
+def iqm_ci(x, n_boot=N_BOOT):
+    """95% bootstrap CI of the IQM: `bootstrap_ci(x, iqm, "iqm")` up to EXACT_MAX runs; beyond,
+    the same resamples (the same generator and draws), each resample's trimmed mean computed
+    from its counts over the sorted sample instead of by sorting it: equal up to float rounding
+    (about 1e-13 relative; tested), and O(n) per resample."""
+    x = _sample(x)
+    if x.size <= EXACT_MAX:
+        return bootstrap_ci(x, iqm, "iqm", n_boot)
+    return _iqm_ci_counts(x, n_boot)
+
+
+@memoised(placeholder=(math.nan, math.nan))
+def _iqm_ci_counts(x, n_boot):
+    n = x.size
+    cut = iqm_trimmed(n)
+    idx = _draw_indices(n, data_rng("iqm", x), n_boot)   # = _resample's draws (tested)
+    means = np.empty(n_boot)
+    for a, b in _blocks(n_boot, n):
+        upto = np.cumsum(_counts(idx[a:b], n), axis=1)    # resample positions below each value
+        inside = np.clip(upto, cut, n - cut)
+        inside[:, 1:] -= inside[:, :-1].copy()
+        inside[:, 0] -= cut
+        means[a:b] = inside @ x / (n - 2 * cut)
+    return _percentile_ci(means)
+
+
 def prob_improvement_ci(x, y, n_boot=N_BOOT):
     """95% bootstrap CI of P(X > Y), X and Y resampled independently.
 
     The pair matrix M[i, j] = [x_i > y_j] + 1/2 [x_i == y_j] is built once; a resample is a
     pair of count vectors (cx, cy) and its P(X > Y) is cx M cy / (n m). P(Y > X) = 1 - P(X > Y)
     comes from the same resamples (the pair is bootstrapped in one canonical order), and a pair
-    already bootstrapped in this process is not bootstrapped again."""
+    already bootstrapped is not bootstrapped again (`memoised`).
+
+    Computed without the pair matrix: with y sorted, row i of M is 1 below x_i and 1/2 on its
+    ties, so (cy M^T)_i is read off the cumulative counts of the Y resample, and the statistic
+    is cx . that: O(n + m) per resample, exact (sums of halves of integers), hence bit-identical
+    to the matrix product."""
     x, y = _sample(x), _sample(y)
     if x.size == 0 or y.size == 0:
         return (math.nan, math.nan)
@@ -245,15 +473,22 @@ def prob_improvement_ci(x, y, n_boot=N_BOOT):
     return (1.0 - hi, 1.0 - lo)
 
 
-@functools.lru_cache(maxsize=4096)
+@memoised(placeholder=(math.nan, math.nan))
 def _prob_improvement_ci(kx, ky, n_boot):
     x, y = np.frombuffer(kx), np.frombuffer(ky)
     n, m = x.size, y.size
     rng = data_rng("prob_improvement", x, y)
-    pair = (x[:, None] > y[None, :]) + 0.5 * (x[:, None] == y[None, :])
-    cx = _resample_counts(n, rng, n_boot)
-    cy = _resample_counts(m, rng, n_boot)
-    return _percentile_ci(((cx @ pair) * cy).sum(axis=1) / (n * m))
+    ix = _draw_indices(n, rng, n_boot)
+    iy = _draw_indices(m, rng, n_boot)
+    below, tied = _below_and_tied(x, y)
+    values = np.empty(n_boot)
+    for a, b in _blocks(n_boot, max(n, m)):
+        cy = np.zeros((b - a, m + 1), dtype=np.int64)
+        np.cumsum(_counts(iy[a:b], m), axis=1, out=cy[:, 1:])   # cy[:, k] = draws of y_0..y_k-1
+        lo = cy[:, below]
+        score = lo + 0.5 * (cy[:, below + tied] - lo)            # (cy M^T) per x_i
+        values[a:b] = (_counts(ix[a:b], n) * score).sum(axis=1)
+    return _percentile_ci(values / (n * m))
 
 
 def std_ratio_ci(x, y, n_boot=N_BOOT):
@@ -339,7 +574,7 @@ def compare(x, y, margin=MARGIN):
     """Everything a claim needs about X vs Y before the family's Holm step."""
     x, y = _sample(x), _sample(y)
     return {"n": [int(x.size), int(y.size)], "p_x_gt_y": prob_improvement(x, y),
-            "ci": prob_improvement_ci(x, y), "p": exact_p(x, y), "tost_p": tost(x, y, margin)}
+            "ci": prob_improvement_ci(x, y), "p": p_value(x, y), "tost_p": tost(x, y, margin)}
 
 
 def judge_family(comparisons, claims, size_holds=None, alpha=ALPHA):
@@ -417,6 +652,13 @@ def equivalence_rates(n, alphas, margin=MARGIN, sims=20_000, seed=20240601, chun
 
 
 def power_table(ns=(3, 10, 30), family_sizes=(1,), alpha=ALPHA, power=0.8, sims=20_000):
+    """Rows {n, m, alpha, detectable, equivalence_rate}, one per (n, family size m): see
+    `_power_table`, memoised."""
+    return _power_table(tuple(ns), tuple(sorted(set(family_sizes))), alpha, power, sims)
+
+
+@memoised(placeholder=[])
+def _power_table(ns, family_sizes, alpha, power, sims):
     """Rows {n, m, alpha, detectable, equivalence_rate}, one per (n, family size m).
 
     detectable: the P(X > Y) detected with `power` (`detectable_effects`); equivalence_rate:
@@ -443,7 +685,16 @@ def performance_profile(scores, taus, n_boot=2000):
         nan = np.full(taus.size, math.nan)
         return nan, nan, nan
     frac = (s[:, None] > taus[None, :]).mean(axis=0)
-    boot = (_resample(s, data_rng("profile", s), n_boot)[:, :, None] > taus).mean(axis=1)
+    # A resample's fraction above tau is the count of its draws past s's last value <= tau:
+    # read off cumulative counts (the same draws as resampling s; exact, so bit-identical).
+    n = s.size
+    idx = _draw_indices(n, data_rng("profile", s), n_boot)   # = _resample's draws (tested)
+    at_or_below = np.searchsorted(s, taus, "right")
+    boot = np.empty((n_boot, taus.size))
+    for a, b in _blocks(n_boot, n):
+        upto = np.zeros((b - a, n + 1), dtype=np.int64)
+        np.cumsum(_counts(idx[a:b], n), axis=1, out=upto[:, 1:])
+        boot[a:b] = (n - upto[:, at_or_below]) / n
     return frac, np.percentile(boot, 2.5, axis=0), np.percentile(boot, 97.5, axis=0)
 
 

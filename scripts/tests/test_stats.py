@@ -3,6 +3,7 @@
 Run: /usr/bin/python3 -m pytest scripts/tests (ctest runs it as `scripts`).
 """
 
+import json
 import math
 import os
 import sys
@@ -320,3 +321,136 @@ def test_detectable_effect_has_the_stated_power():
     x, y = normal_pair(rng, p, 10, 4000)
     power = np.mean(sps.mannwhitneyu(x, y, axis=1, method="exact").pvalue < 0.05)
     assert abs(power - 0.8) < 3 * math.sqrt(0.16 / 4000) + 0.01
+
+
+# ------------------------------------------------------------------------- at sweep scale
+# The pair-matrix forms the O(n + m) code replaced, kept here as references: every fast path
+# must give the same bits (the sums involved are exact multiples of 1/2).
+def reference_prob_improvement(x, y):
+    x, y = np.sort(x), np.sort(y)
+    return float(np.mean((x[:, None] > y[None, :]) + 0.5 * (x[:, None] == y[None, :])))
+
+
+def reference_resample_counts(n, rng, n_boot):
+    idx = rng.integers(0, n, size=(n_boot, n), dtype=np.int32) + n * np.arange(n_boot)[:, None]
+    return np.bincount(idx.ravel(), minlength=n_boot * n).reshape(n_boot, n).astype(float)
+
+
+def reference_prob_improvement_ci(x, y, n_boot):
+    x, y = np.sort(np.asarray(x, dtype=float)), np.sort(np.asarray(y, dtype=float))
+    if (x.tobytes(), y.tobytes()) > (y.tobytes(), x.tobytes()):   # the one canonical order
+        lo, hi = reference_prob_improvement_ci(y, x, n_boot)
+        return (1.0 - hi, 1.0 - lo)
+    rng = stats.data_rng("prob_improvement", x, y)
+    pair = (x[:, None] > y[None, :]) + 0.5 * (x[:, None] == y[None, :])
+    cx = reference_resample_counts(x.size, rng, n_boot)
+    cy = reference_resample_counts(y.size, rng, n_boot)
+    return stats._percentile_ci(((cx @ pair) * cy).sum(axis=1) / (x.size * y.size))
+
+
+def reference_profile(s, taus, n_boot=2000):
+    s = np.sort(s)
+    boot = (stats._resample(s, stats.data_rng("profile", s), n_boot)[:, :, None] > taus).mean(axis=1)
+    return np.percentile(boot, 2.5, axis=0), np.percentile(boot, 97.5, axis=0)
+
+
+def scores(rng, n, tied):
+    x = rng.normal(0, 1, n)
+    return np.round(2 * x) if tied else x
+
+
+@pytest.mark.parametrize("n, m, tied", [(3, 3, False), (10, 10, True), (7, 12, True),
+                                        (40, 25, False), (300, 200, True)])
+def test_fast_forms_are_bit_identical_to_the_pair_matrix(n, m, tied):
+    rng = np.random.default_rng(n + m)
+    x, y = scores(rng, n, tied) + 0.2, scores(rng, m, tied)
+    assert stats.prob_improvement(x, y) == reference_prob_improvement(x, y)
+    assert stats.prob_improvement_ci(x, y, 3000) == reference_prob_improvement_ci(x, y, 3000)
+    xs, ys = np.sort(x), np.sort(y)
+    gt = (xs[:, None] > ys[None, :]) + 0.5 * (xs[:, None] == ys[None, :])
+    px, py = stats._placements(x, y)   # in the samples' own order
+    assert np.array_equal(np.sort(px), np.sort(gt.mean(axis=1)))
+    assert np.array_equal(np.sort(py), np.sort(gt.mean(axis=0)))
+    taus = np.linspace(x.min() - 1, x.max() + 1, 57)
+    _, lo, hi = stats.performance_profile(x, taus)
+    ref_lo, ref_hi = reference_profile(x, taus)
+    assert np.array_equal(lo, ref_lo) and np.array_equal(hi, ref_hi)
+    gen = stats.data_rng("c", x)
+    assert np.array_equal(stats._resample_counts(n, gen, 999),
+                          reference_resample_counts(n, stats.data_rng("c", x), 999))
+
+
+def test_int32_draws_are_the_int64_draws():
+    """_draw_indices (int32) stands in for _resample's int64 draws: numpy must draw the same."""
+    for n in (2, 3, 10, 999, 1000, 40_000):
+        a = np.random.default_rng(n).integers(0, n, size=(50, n))
+        b = stats._draw_indices(n, np.random.default_rng(n), 50)
+        assert b.dtype == np.int32 and np.array_equal(a, b)
+
+
+@pytest.mark.parametrize("n, tied", [(51, False), (120, True), (400, False)])
+def test_iqm_ci_from_counts_equals_the_index_bootstrap(n, tied):
+    x = scores(np.random.default_rng(n), n, tied) * 40 + 300
+    fast = stats.iqm_ci(x, 4000)
+    slow = stats.bootstrap_ci(x, stats.iqm, "iqm", 4000)
+    assert fast == pytest.approx(slow, rel=1e-12, abs=1e-12)
+    small = x[:stats.EXACT_MAX]
+    assert stats.iqm_ci(small, 4000) == stats.bootstrap_ci(small, stats.iqm, "iqm", 4000)
+
+
+@pytest.mark.parametrize("n", [30, 40, 50])
+@pytest.mark.parametrize("tied", [False, True])
+def test_exact_and_normal_approximation_agree_where_both_are_computed(n, tied):
+    """The rule switches from exact_p to asymptotic_p above 50 runs per side; at and below the
+    switch both are computed here: within 0.005 everywhere, within 20% (relative) for
+    p >= 0.001 at n = 50, and never smaller than the exact p below 0.05 at n = 50 (the
+    approximation errs on the conservative side in the tail)."""
+    rng = np.random.default_rng(1000 * n + tied)
+    for shift in np.linspace(0, 1.2, 13):
+        x, y = scores(rng, n, tied) + shift, scores(rng, n, tied)
+        if tied:
+            x = np.round(x)
+        exact, approx = stats.exact_p(x, y), stats.asymptotic_p(x, y)
+        assert abs(exact - approx) < 0.005, (shift, exact, approx)
+        if n == 50 and exact >= 1e-3:
+            assert abs(math.log(approx / exact)) < 0.2, (shift, exact, approx)
+        if n == 50 and exact < 0.05:
+            assert approx >= exact, (shift, exact, approx)
+
+
+def test_p_value_follows_the_rule():
+    rng = np.random.default_rng(7)
+    x, y = rng.normal(0.5, 1, 50), rng.normal(0, 1, 51)
+    assert stats.p_method(50, 50) == "exact" and stats.p_method(50, 51) == "normal approximation"
+    assert stats.p_value(x, y[:50]) == stats.exact_p(x, y[:50])
+    assert stats.p_value(x, y) == stats.asymptotic_p(x, y)
+    big = np.round(rng.normal(0, 1, (2, 1000)) * 3)
+    assert 0 < stats.p_value(big[0], big[1]) <= 1
+    assert stats.p_value(np.ones(60), np.ones(70)) == 1.0
+    with pytest.raises(ValueError, match="use p_value"):
+        stats.exact_p(big[0], big[1])        # would need a 24 GB table
+
+
+def test_memo_defers_reuses_and_persists(tmp_path):
+    rng = np.random.default_rng(8)
+    x, y = rng.normal(0.5, 1, 80), rng.normal(0, 1, 90)
+    stats._memo.clear()
+    stats._used.clear()
+    with stats.deferred():
+        assert all(math.isnan(v) for v in stats.prob_improvement_ci(x, y))   # recorded only
+        assert all(math.isnan(v) for v in stats.iqm_ci(x))
+    assert len(stats._memo) == 2                      # computed on leaving the block
+    ci, iqm_ci = stats.prob_improvement_ci(x, y), stats.iqm_ci(x)
+    assert ci == reference_prob_improvement_ci(x, y, stats.N_BOOT)
+    assert iqm_ci == pytest.approx(stats.bootstrap_ci(x, stats.iqm, "iqm"), rel=1e-12)
+    path = str(tmp_path / "memo.json")
+    assert stats.save_memo(path)
+    stats._memo.clear()
+    assert stats.load_memo(path) == 2
+    assert stats.prob_improvement_ci(x, y) == ci and stats.iqm_ci(x) == iqm_ci
+    assert len(stats._memo) == 2                      # nothing recomputed
+    data = json.load(open(path))
+    data["code"] = "another version"
+    json.dump(data, open(path, "w"))
+    stats._memo.clear()
+    assert stats.load_memo(path) == 0                 # made by other code: not reused
