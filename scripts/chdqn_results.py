@@ -6,6 +6,9 @@ summary.json. `load_sweep(root)` finds every run folder under a sweep root and r
 objects; folders that are incomplete are returned too, so the report can say so instead of
 dropping them.
 
+`read_run_files` reads the four files a report needs as bytes, once; `load_run` parses them
+(callers that also hash the bytes, scripts/cells.py, pass them in instead of reading twice).
+
 A run's status is the one chdqn wrote into summary.json ("completed", "diverged", ...), read,
 never re-derived; "missing" (planned in plan.tsv, no folder) and "partial" (a folder without
 summary.json) only name what is absent. On top of the status, `check_files` cross-checks a
@@ -79,6 +82,25 @@ def read_yaml_file(path):
         return read_yaml(f.read())
 
 
+_SEED_LINE = re.compile(r"^seed: (\d+)$", re.M)
+_configs = {}   # resolved-config text with its seed line blanked -> the parsed config
+
+
+def read_config(text):
+    """A run's resolved config.yaml. The runs of a cell differ only in their `seed:` line, so
+    the text without it is parsed once and the result shared (a shallow copy per run with its
+    own seed: treat the nested dicts as read-only)."""
+    m = _SEED_LINE.search(text)
+    if m is None or len(_SEED_LINE.findall(text)) != 1:
+        return read_yaml(text)
+    key = text[:m.start(1)] + text[m.end(1):]
+    if key not in _configs:
+        if len(_configs) > 256:
+            _configs.clear()
+        _configs[key] = read_yaml(text)
+    return dict(_configs[key], seed=int(m.group(1)))
+
+
 # ------------------------------------------------------------------------------------------ CSV
 def _fill_empty_cells(body):
     """'1,,3\n,2,\n' -> '1,nan,3\nnan,2,nan\n' (str.replace: a regex is 10x slower here)."""
@@ -147,21 +169,40 @@ class Run:
         return math.nan if t is None else float(t)
 
 
-def check_files(run):
+RUN_FILES = ("config.yaml", "summary.json", "curve.csv", "eval.csv")   # what reports read
+
+
+def read_run_files(path, names=None):
+    """{file name: its bytes, or None if absent} for RUN_FILES in the run folder `path`
+    (`names`: the folder's listing, if the caller has it)."""
+    out = {}
+    for name in RUN_FILES:
+        if names is not None and name not in names:
+            out[name] = None
+            continue
+        try:
+            with open(os.path.join(path, name), "rb") as f:
+                out[name] = f.read()
+        except FileNotFoundError:
+            out[name] = None
+    return out
+
+
+def check_files(run, files=None):
     """Why the run's curve.csv / eval.csv cannot be trusted, or "" if they can.
 
     Only runs with a summary.json are read and checked (the others are not counted anyway):
     the curve must have one row per episode, episodes 1..N in order, N = summary.json's
     `episodes`; eval.csv must be well formed, end no later than the run, and have rows if
-    summary.json reports a final evaluation. Fills run.curve and run.evals."""
+    summary.json reports a final evaluation. Fills run.curve and run.evals. `files`: the
+    folder's `read_run_files` (read here if not given)."""
     if not run.summary:
         return ""
+    files = read_run_files(run.path) if files is None else files
     episodes = run.summary.get("episodes")
-    path = os.path.join(run.path, "curve.csv")
-    if not os.path.exists(path):
+    if files["curve.csv"] is None:
         return "no curve.csv"
-    with open(path, encoding="utf-8", newline="") as f:
-        run.curve, problem = parse_csv(f.read(), "curve.csv")
+    run.curve, problem = parse_csv(files["curve.csv"].decode("utf-8"), "curve.csv")
     if problem:
         return problem
     ep = run.curve.get("episode")
@@ -173,11 +214,7 @@ def check_files(run):
     if episodes is not None and ep.size != int(episodes):
         return (f"curve.csv has {ep.size} rows (last episode {int(ep[-1])}), summary.json says "
                 f"episodes = {episodes}")
-    path = os.path.join(run.path, "eval.csv")
-    text = ""
-    if os.path.exists(path):
-        with open(path, encoding="utf-8", newline="") as f:
-            text = f.read()
+    text = "" if files["eval.csv"] is None else files["eval.csv"].decode("utf-8")
     if text.count("\n") <= 1 and text.endswith("\n") or text == "":   # no evaluation rows
         if run.summary.get("final_eval") is not None:
             return "summary.json has a final evaluation, eval.csv has no rows"
@@ -191,26 +228,25 @@ def check_files(run):
     return ""
 
 
-def load_run(path, env=None, model=None, seed=None):
+def load_run(path, env=None, model=None, seed=None, files=None):
+    """The Run of one folder; `files`: its `read_run_files`, if already read."""
     run = Run(path=path, env=env or "", model=model or "", seed=-1 if seed is None else seed,
               status="missing")
-    cfg_path = os.path.join(path, "config.yaml")
-    if os.path.exists(cfg_path):
-        run.config = read_yaml_file(cfg_path)
+    files = read_run_files(path) if files is None else files
+    if files["config.yaml"] is not None:
+        run.config = read_config(files["config.yaml"].decode("utf-8"))
         run.env = env_label(run.config.get("env")) if run.config.get("env") else run.env
         run.model = str(run.config.get("network", {}).get("model", run.model))
         run.seed = int(run.config.get("seed", run.seed))
         run.status = "partial"
-    summary = os.path.join(path, "summary.json")
-    if os.path.exists(summary):
+    if files["summary.json"] is not None:
         try:
-            with open(summary, encoding="utf-8") as f:
-                run.summary = json.load(f)
+            run.summary = json.loads(files["summary.json"].decode("utf-8"))
             run.status = str(run.summary.get("status", "partial"))
-        except (OSError, ValueError) as e:
+        except ValueError as e:
             run.summary = {}
             run.excluded = f"summary.json unreadable ({e.__class__.__name__})"
-    run.excluded = run.excluded or check_files(run)
+    run.excluded = run.excluded or check_files(run, files)
     return run
 
 
@@ -241,14 +277,34 @@ def _expected_runs(root):
     return out
 
 
-def load_sweep(root):
-    """Every run under `root` (folders with a config.yaml) plus planned runs that do not exist."""
-    runs, seen = [], set()
+def run_folders(root):
+    """[(run folder, its file names)] under `root`: folders with a config.yaml and a curve.csv
+    or summary.json, in walk order (sorted), outside report/, logs/ and slurm/ folders."""
+    out = []
     for dirpath, dirnames, filenames in os.walk(root):
         dirnames[:] = sorted(d for d in dirnames if d not in ("report", "logs", "slurm"))
         if "config.yaml" in filenames and ("curve.csv" in filenames or "summary.json" in filenames):
-            runs.append(load_run(dirpath))
-            seen.add(os.path.abspath(dirpath))
+            out.append((dirpath, set(filenames)))
+    return out
+
+
+def missing_runs(root, found):
+    """Runs that root/plan.tsv plans and that are not among the folders `found` (paths)."""
+    seen = {os.path.abspath(p) for p in found}
+    runs = []
+    for run_dir, env, model, seed in _expected_runs(root):
+        if os.path.abspath(run_dir) not in seen:
+            runs.append(Run(path=run_dir, env=env, model=model, seed=seed, status="missing"))
+            seen.add(os.path.abspath(run_dir))
+    return runs
+
+
+def load_sweep(root):
+    """Every run under `root` (folders with a config.yaml) plus planned runs that do not exist."""
+    runs, seen = [], set()
+    for dirpath, names in run_folders(root):
+        runs.append(load_run(dirpath, files=read_run_files(dirpath, names)))
+        seen.add(os.path.abspath(dirpath))
     for run_dir, env, model, seed in _expected_runs(root):
         if os.path.abspath(run_dir) not in seen:
             runs.append(Run(path=run_dir, env=env, model=model, seed=seed, status="missing"))

@@ -3,6 +3,7 @@
 
     /usr/bin/python3 scripts/report.py results/paper10 [--out DIR] [--window 20]
                                        [--paper experiments/paper_results.yaml]
+                                       [--jobs N] [--no-cache] [--from-aggregates]
 
 Writes to <sweep>/report/ (or --out):
   curves_<env>.png/.pdf    learning curves in the style of the paper's Figures 2-4: return vs
@@ -25,6 +26,14 @@ Writes to <sweep>/report/ (or --out):
 Runs that are missing, unfinished, diverged or whose files disagree with their summary.json
 (excluded) are listed with the reason, never silently dropped; statistics use the completed,
 consistent runs and say how many.
+
+At scale (docs/performance.md, "Report at scale"): the run folders are read once, in parallel
+(--jobs, default: the cores), into per-run records and per-cell curve bands that are cached in
+each cell's .cell_cache.json and reused while the cell's files are byte-identical
+(scripts/cells.py); the bootstrap intervals and the power table are cached in
+<sweep>/.stats_cache.json under a hash of their inputs and computed in parallel on a miss
+(stats.memoised); --no-cache does neither. --from-aggregates reads the compact per-cell CSVs
+of scripts/aggregate.py instead of the run folders (same tables, verdicts and figures).
 """
 
 import argparse
@@ -32,10 +41,12 @@ import json
 import math
 import os
 import sys
+from multiprocessing import get_context
 
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import cells  # noqa: E402
 import chdqn_results as cr  # noqa: E402
 import metrics as mt  # noqa: E402
 import stats  # noqa: E402
@@ -89,6 +100,26 @@ def usable(runs):
     return [r for r in runs if r.usable]
 
 
+def p_name(sizes):
+    """The p-value column's name for comparisons of these (n, m) sample sizes (stats.p_value:
+    exact up to stats.EXACT_MAX runs per side, the normal approximation beyond)."""
+    methods = {stats.p_method(n, m) for n, m in sizes}
+    if methods <= {"exact"}:
+        return "exact p"
+    return "p (normal approx.)" if methods == {"normal approximation"} else "p (exact / normal approx.)"
+
+
+P_RULE = (f"p: exact (permutation) up to {stats.EXACT_MAX} runs per model; beyond, the normal "
+          "approximation of the Mann-Whitney U with tie and continuity corrections "
+          "(scipy.stats.mannwhitneyu, method='asymptotic'), within 0.005 of the exact p at "
+          f"{stats.EXACT_MAX} runs per model (scripts/tests/test_stats.py).")
+
+
+def p_note(sizes):
+    """P_RULE when any of these comparisons is not exact, else nothing."""
+    return "" if p_name(sizes) == "exact p" else P_RULE
+
+
 def iqm_note(counts):
     """What the IQM cuts at the run counts of this table."""
     parts = [f"n = {n}: {stats.iqm_trimmed(n)} per side" for n in sorted(set(counts)) if n]
@@ -98,8 +129,9 @@ def iqm_note(counts):
 
 # --------------------------------------------------------------------------------- statistics
 def sweep_scores(groups):
-    """{env: {model: {metric: np.array over usable runs}}}."""
-    return {env: {model: {m: mt.values(usable(runs), m) for m in mt.METRICS}
+    """{env: {model: {metric: np.array over usable runs}}} from groups of cells.Record."""
+    return {env: {model: {m: np.array([r.values[m] for r in usable(runs)], dtype=float)
+                          for m in mt.METRICS}
                   for model, runs in models.items()}
             for env, models in groups.items()}
 
@@ -127,7 +159,7 @@ def cell_stats(runs, scores, base):
         if name in CI_METRICS:
             cell["iqm_ci"] = stats.iqm_ci(v)
         if metric.solved is not None:
-            solved = scores[name][[bool(metric.solved(r)) for r in done]] if done else v
+            solved = scores[name][[r.solved[name] for r in done]] if done else v
             cell["solved"] = int(solved.size)
             cell["median"] = float(np.median(v)) if v.size else math.nan
             cell["solved_mean"] = float(np.mean(solved)) if solved.size else math.nan
@@ -162,7 +194,9 @@ def save_figure(fig, ax, stem):
     return paths
 
 
-def plot_curves(env, models, window, out_dir):
+def plot_curves(env, models, bands, window, out_dir):
+    """bands: {model: cells.band(...) or None}: mean and band per model, one line each however
+    many seeds stand behind it."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -170,16 +204,14 @@ def plot_curves(env, models, window, out_dir):
     fig, ax = plt.subplots(figsize=(7.0, 4.2))
     counts = []
     for model in model_order(models):
-        runs = [r for r in usable(models[model]) if len(r.returns) > 0]
-        if not runs:
+        b = bands.get(model)
+        if b is None:
             continue
-        n = min(len(r.returns) for r in runs)
-        curves = np.stack([stats.moving_average(r.returns[:n], window) for r in runs])
-        mean, lo, hi = stats.curve_band(curves)
-        x = np.arange(1, n + 1)
-        line, = ax.plot(x, mean, label=f"{model} (n={len(runs)})", lw=1.6)
+        mean, lo, hi = (np.asarray(b[k], dtype=float) for k in ("mean", "lo", "hi"))
+        x = np.arange(1, mean.size + 1)
+        line, = ax.plot(x, mean, label=f"{model} (n={b['runs']})", lw=1.6)
         ax.fill_between(x, lo, hi, color=line.get_color(), alpha=0.2, lw=0)
-        counts.append(len(runs))
+        counts.append(b["runs"])
     seeds = count_label(counts)
     ax.set_title(f"{cr.env_title(env)}: return per episode, {seeds} seeds per model\n"
                  f"mean over seeds, shaded 95% bootstrap CI; trailing moving average over {window} "
@@ -261,10 +293,12 @@ def solved_text(cell, n):
 
 
 def env_table(env, models, st, out_dir):
+    base_n = st[BASELINE]["n"] if BASELINE in st else 0
+    sizes = [(st[m]["n"], base_n) for m in models if "vs_baseline" in st[m]]
     header = ["model", "params", "n", "last 100 (mean ± std)", "IQM last 100 [95% CI]",
               "greedy final (mean ± std)", "IQM greedy final [95% CI]", "best 100 (mean ± std)",
-              "solved: training; greedy", f"P(model > mlp), {mt.METRICS[PRIMARY].title} [95% CI]; exact p",
-              "wall s"]
+              "solved: training; greedy",
+              f"P(model > mlp), {mt.METRICS[PRIMARY].title} [95% CI]; {p_name(sizes)}", "wall s"]
     rows = []
     for m in model_order(models):
         s, mm = st[m], st[m]["metrics"]
@@ -281,7 +315,8 @@ def env_table(env, models, st, out_dir):
                f"greedy final = the primary metric; docs in the report's Metrics section)")
     notes = [iqm_note([st[m]["n"] for m in models]) + ". Solved: runs whose 100-episode "
              "training mean (training) or whose greedy evaluation (greedy) reaches the "
-             "threshold, with the mean episode. P(model > mlp): unadjusted, descriptive."]
+             "threshold, with the mean episode. P(model > mlp): unadjusted, descriptive."
+             + (" " + p_note(sizes) if p_note(sizes) else "")]
     dropped = []
     for m in model_order(models):
         for seed, status in sorted(st[m]["not_counted"].items()):
@@ -315,31 +350,48 @@ def metrics_table(env, models, st, out_dir):
                        f"counts: median, unsolved runs as budget + 1)")
 
 
-def pairwise_table(env, models, scores, metric, out_dir):
-    """P(row > column) under `metric`, 95% bootstrap CI, unadjusted exact p marks."""
-    order = model_order(models)
-    sc = {m: mt.oriented(scores[m][metric][~np.isnan(scores[m][metric])], metric) for m in order}
+def pairwise_samples(models, scores, metric):
+    return {m: mt.oriented(scores[m][metric][~np.isnan(scores[m][metric])], metric)
+            for m in model_order(models)}
+
+
+def pairwise_stats(models, scores, metric):
+    """{"x>y": {p_x_gt_y, ci, p}} for every ordered pair of models with data under `metric`."""
+    sc = pairwise_samples(models, scores, metric)
+    data = {}
+    for x in sc:
+        for y in sc:
+            if x != y and sc[x].size and sc[y].size:
+                data[f"{x}>{y}"] = {"p_x_gt_y": stats.prob_improvement(sc[x], sc[y]),
+                                    "ci": stats.prob_improvement_ci(sc[x], sc[y]),
+                                    "p": stats.p_value(sc[x], sc[y])}
+    return data
+
+
+def pairwise_table(env, models, scores, metric, data, out_dir):
+    """P(row > column) under `metric`, 95% bootstrap CI, unadjusted p marks (`pairwise_stats`)."""
+    sc = pairwise_samples(models, scores, metric)
+    order = list(sc)
     header = ["P(row > column)"] + order
-    rows, data = [], {}
+    rows = []
     for x in order:
         row = [x]
         for y in order:
-            if x == y or not sc[x].size or not sc[y].size:
+            c = data.get(f"{x}>{y}")
+            if c is None:
                 row.append("-")
                 continue
-            c = {"p_x_gt_y": stats.prob_improvement(sc[x], sc[y]),
-                 "ci": stats.prob_improvement_ci(sc[x], sc[y]), "p": stats.p_value(sc[x], sc[y])}
-            data[f"{x}>{y}"] = c
             mark = (" ▲" if c["p_x_gt_y"] > 0.5 else " ▼") if c["p"] < stats.ALPHA else ""
             row.append(f"{c['p_x_gt_y']:.2f} {fmt_ci(c['ci'], 2)}{mark}")
         rows.append(row)
+    sizes = [(sc[x].size, sc[y].size) for x in order for y in order if f"{x}>{y}" in data]
+    test = "exact two-sided p" if p_name(sizes) == "exact p" else "two-sided p (see below)"
     suffix = "" if metric == PRIMARY else f"_{metric}"
-    md = write_table(os.path.join(out_dir, f"pairwise_{env}{suffix}"), header, rows,
-                     f"{cr.env_title(env)}: probability of improvement, {mt.METRICS[metric].title} "
-                     f"({count_label(v.size for v in sc.values())} runs per model); ▲ / ▼: "
-                     f"exact two-sided p < 0.05, unadjusted (descriptive: verdicts are in the "
-                     f"claims tables)")
-    return md, data
+    return write_table(os.path.join(out_dir, f"pairwise_{env}{suffix}"), header, rows,
+                       f"{cr.env_title(env)}: probability of improvement, {mt.METRICS[metric].title} "
+                       f"({count_label(v.size for v in sc.values())} runs per model); ▲ / ▼: "
+                       f"{test} < 0.05, unadjusted (descriptive: verdicts are in the "
+                       f"claims tables)", p_note(sizes))
 
 
 def table1(groups, out_dir):
@@ -488,8 +540,10 @@ def judge_families(families, scores):
 
 def verdict_table(fid, fam, out_dir):
     primary = mt.MEASURES[fam["measure"]]["primary"]
+    sizes = [tuple(r["metrics"][primary]["n"]) for r in fam["claims"].values()
+             if "n" in r["metrics"][primary]]
     header = ["claim (paper)", f"measured ({mt.METRICS[primary].title})", "P(X > Y) [95% CI]",
-              "exact p", "p Holm", "TOST p Holm", "verdict", "robust"]
+              p_name(sizes), "p Holm", "TOST p Holm", "verdict", "robust"]
     rows = []
     for r in fam["claims"].values():
         j = r["metrics"][primary]
@@ -502,12 +556,15 @@ def verdict_table(fid, fam, out_dir):
     m = fam["family_size"]
     core = ", ".join(mt.METRICS[n].title for n, role in mt.measure_metrics(fam["measure"])
                      if role != "other")
-    notes = (f"Family `{fid}`: {m} claims tested, Holm over all {m} (exact p and TOST p "
+    kind = "exact p" if p_name(sizes) == "exact p" else "p"
+    notes = (f"Family `{fid}`: {m} claims tested, Holm over all {m} ({kind} and TOST p "
              f"separately). X is the model the claim favours; for a spread claim P(X > Y) is "
              f"P(a run of X lies closer to X's median than a run of Y to Y's). Robust: the same "
              f"verdict under {core} (sensitivity table).")
     if fam["not_run"]:
         notes += f" Not run in this sweep: {', '.join(fam['not_run'])}."
+    if p_note(sizes):
+        notes += " " + p_note(sizes)
     return write_table(os.path.join(out_dir, f"verdicts_{fid}"), header, rows,
                        f"{fam['title']}: verdicts under the primary metric "
                        f"({mt.METRICS[primary].definition})", notes)
@@ -524,19 +581,25 @@ def sensitivity_table(fid, fam, out_dir):
             j = r["metrics"][m]
             row.append(j["verdict"] + (f" ({j['p_x_gt_y']:.2f}; {fmt_p(j['p_holm'])})" if "p" in j else ""))
         rows.append(row + [r["robust"]])
+    sizes = [tuple(j["n"]) for r in fam["claims"].values() for j in r["metrics"].values() if "n" in j]
     notes = ("(P) primary, (S) secondary: a verdict is robust only if these agree; the other "
              "columns are shown for sensitivity. Holm runs over the family within each column.")
+    if p_note(sizes):
+        notes += " " + p_note(sizes)
     if any(not mt.is_episodes(m) for m, _ in roles) and fam["measure"] == "efficiency":
         notes += (" Greedy AUC is not an episode count: under it a claim's stated size is not "
                   "checked, only its direction.")
     return write_table(os.path.join(out_dir, f"sensitivity_{fid}"), header, rows,
                        f"{fam['title']}: the verdict under each metric (P(X > Y); Holm-adjusted "
-                       f"exact p)", notes)
+                       f"{'exact p' if p_name(sizes) == 'exact p' else 'p'})", notes)
 
 
-def power_table(family_sizes, out_dir, sims=20_000):
-    rows_data = stats.power_table(ns=(3, 10, 30), family_sizes=[1] + list(family_sizes.values()),
-                                  sims=sims)
+def power_rows(family_sizes, sims=20_000):
+    return stats.power_table(ns=(3, 10, 30), family_sizes=[1] + list(family_sizes.values()),
+                             sims=sims)
+
+
+def power_table(family_sizes, rows_data, out_dir, sims=20_000):
     names = {}
     for fid, m in family_sizes.items():
         names.setdefault(m, []).append(fid)
@@ -555,7 +618,7 @@ def power_table(family_sizes, out_dir, sims=20_000):
              "P(X > Y) = q is as detectable as 1 - q. At 3 seeds no outcome reaches p < 0.05 (the "
              "smallest exact two-sided p is 0.1).")
     return write_table(os.path.join(out_dir, "power"), header, rows,
-                       "Power: the effect the exact test detects, by seeds per model", notes), rows_data
+                       "Power: the effect the exact test detects, by seeds per model", notes)
 
 
 def metric_definitions(counts):
@@ -611,18 +674,66 @@ def clean(o):
     return o
 
 
-def make_report(root, out_dir=None, window=20, paper_path=None, power_sims=20_000):
+def statistics(groups, scores, families, paper, power_sims):
+    """Every number of the report: per-cell stats, pairwise tables, judged families, power."""
+    st = {env: env_stats(groups[env], scores[env]) for env in cr.env_order(groups)}
+    pairs = {env: {metric: pairwise_stats(groups[env], scores[env], metric)
+                   for metric in PAIRWISE_METRICS} for env in cr.env_order(groups)}
+    judged = judge_families(families, scores)
+    power = (power_rows({f: j["family_size"] for f, j in judged.items()}, power_sims)
+             if paper else [])
+    return st, pairs, judged, power
+
+
+def default_jobs():
+    return max(1, min(os.cpu_count() or 1, 8))
+
+
+def load_input(root, window, jobs, cache, from_aggregates):
+    if from_aggregates:
+        import aggregate
+        return aggregate.read(root, window)
+    return cells.load(root, window, jobs, cache,
+                      warn=lambda msg: print(f"report.py: {msg}", file=sys.stderr))
+
+
+def make_report(root, out_dir=None, window=20, paper_path=None, power_sims=20_000, jobs=1,
+                cache=True, from_aggregates=False):
+    """Writes the report of the sweep `root` to out_dir (default <root>/report); returns
+    out_dir. jobs: processes for reading run folders and for the statistics' cache misses;
+    cache: use and update <cell>/.cell_cache.json and <root>/.stats_cache.json;
+    from_aggregates: read <root>/aggregate/ (scripts/aggregate.py) instead of the run folders."""
     out_dir = out_dir or os.path.join(root, "report")
     os.makedirs(out_dir, exist_ok=True)
-    runs = cr.load_sweep(root)
+    sweep = load_input(root, window, jobs, cache, from_aggregates)
+    runs = sweep.records
     if not runs:
         raise SystemExit(f"report.py: no run folders under {root}")
     excluded = [r for r in runs if r.excluded]
     for r in excluded:
         print(f"report.py: EXCLUDED {r.path}: {r.excluded}", file=sys.stderr)
-    groups = cr.group(runs)
+    groups = sweep.groups()
     paper = cr.read_yaml_file(paper_path) if paper_path and os.path.exists(paper_path) else {}
+    families = paper.get("families") or {}
     scores = sweep_scores(groups)
+
+    memo = os.path.join(root, ".stats_cache.json") if cache and not from_aggregates else None
+    if memo:
+        stats.load_memo(memo)
+    # A first pass records the bootstraps and the power table that are not cached; they are
+    # computed in parallel, then the real pass finds every one of them.
+    pool = get_context("fork").Pool(jobs) if jobs > 1 else None
+    try:
+        with stats.deferred(pool):
+            statistics(groups, scores, families, paper, power_sims)
+    finally:
+        if pool is not None:
+            pool.close()
+            pool.join()
+    st, pairs, judged, power_data = statistics(groups, scores, families, paper, power_sims)
+    if memo and not stats.save_memo(memo):
+        print(f"report.py: cannot write {memo} (statistics not cached)", file=sys.stderr)
+
     n_used = sum(r.usable for r in runs)
     parts = [f"# Report: {os.path.basename(os.path.normpath(root))}", "",
              f"Runs: {len(runs)} planned or found; {n_used} completed and used, "
@@ -635,17 +746,14 @@ def make_report(root, out_dir=None, window=20, paper_path=None, power_sims=20_00
         parts += ["## Excluded runs", "",
                   "chdqn says these finished, but their files disagree with their summary.json; "
                   "they are in no statistic, figure or table:", ""]
-        parts += [f"- `{os.path.relpath(r.path, root)}`: {r.excluded}" for r in excluded] + [""]
-    st, pairs = {}, {}
+        parts += [f"- `{r.rel}`: {r.excluded}" for r in excluded] + [""]
     for env in cr.env_order(groups):
         models = groups[env]
-        st[env] = env_stats(models, scores[env])
-        plot_curves(env, models, window, out_dir)
+        plot_curves(env, models, {m: sweep.bands.get((env, m)) for m in models}, window, out_dir)
         plot_profiles(env, models, scores[env], out_dir)
-        pair_mds = {}
-        pairs[env] = {}
-        for metric in PAIRWISE_METRICS:
-            pair_mds[metric], pairs[env][metric] = pairwise_table(env, models, scores[env], metric, out_dir)
+        pair_mds = {metric: pairwise_table(env, models, scores[env], metric, pairs[env][metric],
+                                           out_dir)
+                    for metric in PAIRWISE_METRICS}
         parts += [f"## {cr.env_title(env)}", "", f"![curves](curves_{env}.png)", "",
                   env_table(env, models, st[env], out_dir), "",
                   metrics_table(env, models, st[env], out_dir), "", pair_mds[PRIMARY], "",
@@ -655,13 +763,11 @@ def make_report(root, out_dir=None, window=20, paper_path=None, power_sims=20_00
     parts += ["## Metrics", "", metric_definitions([s["n"] for e in st.values() for s in e.values()]), ""]
     parts += ["## Hyperparameters", "", table1(groups, out_dir), ""]
     parts += ["## Parameters", "", table2(groups, paper, out_dir), ""]
-    judged = judge_families(paper.get("families") or {}, scores)
-    power_rows = []
     if paper:
         scores_md = paper_scores(groups, st, paper, out_dir)
         verdict_md = verdict_section(judged, out_dir)
-        power_md, power_rows = power_table({f: j["family_size"] for f, j in judged.items()}, out_dir,
-                                           power_sims)
+        power_md = power_table({f: j["family_size"] for f, j in judged.items()}, power_data,
+                               out_dir, power_sims)
         comparison = "\n".join(["# The paper's numbers beside ours", "", scores_md, "", verdict_md,
                                 "## Power", "", power_md, ""])
         with open(os.path.join(out_dir, "paper_comparison.md"), "w", encoding="utf-8") as f:
@@ -670,8 +776,8 @@ def make_report(root, out_dir=None, window=20, paper_path=None, power_sims=20_00
     with open(os.path.join(out_dir, "report.md"), "w", encoding="utf-8") as f:
         f.write("\n".join(parts) + "\n")
     with open(os.path.join(out_dir, "stats.json"), "w", encoding="utf-8") as f:
-        json.dump(clean({"cells": st, "pairwise": pairs, "families": judged, "power": power_rows,
-                         "excluded": {os.path.relpath(r.path, root): r.excluded for r in excluded},
+        json.dump(clean({"cells": st, "pairwise": pairs, "families": judged, "power": power_data,
+                         "excluded": {r.rel: r.excluded for r in excluded},
                          "rule": stats.VERDICT_RULE}), f, indent=1, sort_keys=True)
     return out_dir
 
@@ -683,8 +789,15 @@ def main():
     ap.add_argument("--window", type=int, default=20, help="moving-average window (episodes)")
     ap.add_argument("--paper", default=os.path.join(os.path.dirname(os.path.abspath(__file__)), "..",
                                                     "experiments", "paper_results.yaml"))
+    ap.add_argument("--jobs", type=int, default=default_jobs(),
+                    help="processes (default: the cores, at most 8)")
+    ap.add_argument("--no-cache", action="store_true",
+                    help="neither read nor write .cell_cache.json / .stats_cache.json")
+    ap.add_argument("--from-aggregates", action="store_true",
+                    help="read <root>/aggregate/ (scripts/aggregate.py), not the run folders")
     a = ap.parse_args()
-    out = make_report(a.root, a.out, a.window, a.paper)
+    out = make_report(a.root, a.out, a.window, a.paper, jobs=max(1, a.jobs), cache=not a.no_cache,
+                      from_aggregates=a.from_aggregates)
     print(f"report: {os.path.join(out, 'report.md')}")
 
 

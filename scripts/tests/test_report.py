@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
+import cells  # noqa: E402
 import chdqn_results as cr  # noqa: E402
 import report  # noqa: E402
 
@@ -106,11 +107,11 @@ def make_run(root, model, seed, level, status="completed", env="cartpole"):
     return d
 
 
-def write_plan(root, cells):
+def write_plan(root, plan):
     with open(os.path.join(root, "plan.tsv"), "w") as f:
         f.write("# sweep synthetic results/synthetic\n")
         f.write("job\tstatus\tenv\tmodel\tseeds\test_steps\tconfig\trun_dirs\n")
-        for model, seeds in cells.items():
+        for model, seeds in plan.items():
             dirs = ",".join(f"results/synthetic/cartpole/{model}/seed{s}" for s in seeds)
             f.write(f"cartpole/{model}\tpending\tcartpole\t{model}\t{','.join(map(str, seeds))}"
                     f"\t25000\tx\t{dirs}\n")
@@ -337,7 +338,7 @@ def test_solve_faster_claim_checks_the_stated_size(tmp_path):
         # cheb4's greedy evaluations reach the threshold at episode 20
         rewrite(os.path.join(d, "eval.csv"),
                 lambda l: l[:2] + [l[2].replace(f",{300 + seed},0,", ",480,0,")] + l[3:])
-    scores = report.sweep_scores(cr.group(cr.load_sweep(root)))
+    scores = report.sweep_scores(cells.load(root).groups())
     claim = {"env": "cartpole", "kind": "better", "x": "cheb4", "y": "mlp"}
     j = report.judge_families(family_of(claim), scores)["f"]["claims"]["c"]
     assert j["metrics"]["first_eval_solve"]["verdict"] == "reproduced"     # 6 vs 6 separated
@@ -356,7 +357,7 @@ def test_solve_faster_claim_checks_the_stated_size(tmp_path):
 
 
 def test_unknown_claim_kind_is_an_error(sweep):
-    scores = report.sweep_scores(cr.group(cr.load_sweep(sweep)))
+    scores = report.sweep_scores(cells.load(sweep).groups())
     with pytest.raises(SystemExit, match="claim kind 'greater'"):
         report.judge_families(family_of({"env": "cartpole", "kind": "greater", "x": "cheb4",
                                          "y": "mlp"}, "performance"), scores)

@@ -1,0 +1,270 @@
+"""A sweep as the report sees it: one record per run and one curve band per cell, read once.
+
+The report needs, per run, its status, two summary fields and its metrics (scripts/metrics.py),
+and per (env, model) cell the data of its learning-curve figure (mean over runs of the trailing
+moving average, and its 95% bootstrap band). `load(root, window)` reads every run folder once
+(the bytes of config.yaml, summary.json, curve.csv and eval.csv are hashed and parsed in the same
+pass), computes those, and keeps them in a `.cell_cache.json` in each directory that holds run
+folders (a cell: <sweep>/<env>/<model>[/<grid point>]/). On the next report a directory whose
+run files are byte for byte those its cache was made from (a SHA-256 of every one of those
+files and of the code that reads them) is not parsed again: adding, removing or changing any
+run, or changing this code, chdqn_results.py, metrics.py or stats.py, re-reads that directory
+only. Sizes and modification times are not used: a copied sweep keeps its caches, a file
+rewritten with the same size does not. Directories are read in parallel (`jobs` processes).
+
+scripts/aggregate.py writes the same records and bands as one CSV pair per cell, which
+`report.py --from-aggregates` reads instead of the run folders.
+"""
+
+import hashlib
+import json
+import math
+import os
+import sys
+from dataclasses import dataclass, field
+from multiprocessing import get_context
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import chdqn_results as cr  # noqa: E402
+import metrics as mt  # noqa: E402
+import stats  # noqa: E402
+
+CACHE = ".cell_cache.json"
+FORMAT = 1
+SUMMARY_KEYS = ("wall_s", "parameters")   # the summary.json fields the report reads
+
+
+def _code_version():
+    h = hashlib.sha256()
+    here = os.path.dirname(os.path.abspath(__file__))
+    for name in ("cells.py", "chdqn_results.py", "metrics.py", "stats.py"):
+        with open(os.path.join(here, name), "rb") as f:
+            h.update(f.read())
+    return h.hexdigest()[:16]
+
+
+CODE_VERSION = _code_version()
+
+
+@dataclass
+class Record:
+    """One run as the report uses it: no curves, the metrics already computed."""
+    path: str               # the run folder (the sweep root joined with `rel`)
+    rel: str                # relative to the sweep root
+    env: str
+    model: str
+    seed: int
+    status: str             # summary.json's status; "missing" / "partial" when there is none
+    excluded: str = ""      # why a finished run's files cannot be trusted (chdqn_results)
+    config: dict = field(default_factory=dict)    # shared by the runs of a cell: read-only
+    summary: dict = field(default_factory=dict)   # SUMMARY_KEYS only
+    values: dict = field(default_factory=dict)    # metric -> value (NaN unless usable)
+    solved: dict = field(default_factory=dict)    # episode metric -> reached at all
+
+    @property
+    def usable(self):
+        return self.status == "completed" and not self.excluded
+
+
+@dataclass
+class Sweep:
+    """Every run of a sweep (planned-but-missing ones included, sorted by env, model, seed) and
+    each cell's curve band for `window` ({(env, model): band or None})."""
+    root: str
+    window: int
+    records: list
+    bands: dict
+    source: str = "run folders"
+    read: int = 0           # directories parsed in this call (the others came from caches)
+    cached: int = 0
+
+    def groups(self):
+        """{env: {model: [records]}}, models in first-seen order (as chdqn_results.group)."""
+        out = {}
+        for r in self.records:
+            out.setdefault(r.env, {}).setdefault(r.model, []).append(r)
+        return out
+
+
+# ------------------------------------------------------------------------------- per run
+def record_of(run, root):
+    """The Record of a loaded chdqn_results.Run."""
+    values, solved = {}, {}
+    for name, metric in mt.METRICS.items():
+        values[name] = float(metric.value(run)) if run.usable else math.nan
+        if metric.solved is not None:
+            solved[name] = bool(metric.solved(run)) if run.usable else False
+    return Record(path=run.path, rel=os.path.relpath(run.path, root), env=run.env,
+                  model=run.model, seed=run.seed, status=run.status, excluded=run.excluded,
+                  config=run.config, summary={k: run.summary[k] for k in SUMMARY_KEYS
+                                              if k in run.summary},
+                  values=values, solved=solved)
+
+
+def band(returns, window):
+    """The learning-curve figure of one cell: over the runs with at least one episode, cut to
+    the shortest, the mean of their trailing `window`-episode moving averages and its 95%
+    bootstrap band (stats.curve_band). None if no run has an episode."""
+    returns = [r for r in returns if len(r) > 0]
+    if not returns:
+        return None
+    n = min(len(r) for r in returns)
+    curves = np.stack([stats.moving_average(r[:n], window) for r in returns])
+    mean, lo, hi = stats.curve_band(curves)
+    return {"runs": len(returns), "mean": mean.tolist(), "lo": lo.tolist(), "hi": hi.tolist()}
+
+
+def _digest(files):
+    h = hashlib.sha256()
+    for name in cr.RUN_FILES:
+        data = files[name]
+        h.update(b"%s %d\n" % (name.encode(), -1 if data is None else len(data)))
+        if data is not None:
+            h.update(data)
+    return h.hexdigest()
+
+
+def _sort_key(r):
+    return (r.env, r.model, r.seed)
+
+
+# ----------------------------------------------------------------------------- per folder
+def _read_dir(task):
+    """Reads the run folders `names` of directory `d` (cache or files); returns what the
+    parent needs, as plain data."""
+    d, names, root, windows, use_cache = task
+    files = {n: cr.read_run_files(os.path.join(d, n), listing) for n, listing in names}
+    h = hashlib.sha256(b"%d %s\n" % (FORMAT, CODE_VERSION.encode()))
+    for n, _ in names:
+        h.update(f"{n} {_digest(files[n])}\n".encode())
+    key = h.hexdigest()
+    cache_path = os.path.join(d, CACHE)
+    cached = None
+    if use_cache:
+        try:
+            with open(cache_path, encoding="utf-8") as f:
+                cached = json.load(f)
+        except (OSError, ValueError):
+            cached = None
+        if not isinstance(cached, dict) or cached.get("key") != key:
+            cached = None
+    out = {"dir": d, "parsed": cached is None, "cache_error": ""}
+    if cached is not None and all(str(w) in cached["bands"] for w in windows):
+        out.update(configs=cached["configs"], runs=cached["runs"], bands=cached["bands"])
+        return out
+    # Parse: every run (no cache), or only the usable runs' curves (a cache without this window).
+    runs = [cr.load_run(os.path.join(d, n), files=files[n]) for n, _ in names]
+    returns = {}
+    for r in sorted(runs, key=_sort_key):
+        if r.usable:
+            returns.setdefault(f"{r.env}/{r.model}", []).append(r.returns)
+    bands = dict(cached["bands"]) if cached is not None else {}
+    for w in windows:
+        if str(w) not in bands:
+            bands[str(w)] = {cell: band(ret, w) for cell, ret in returns.items()}
+    if cached is not None:
+        configs, recs = cached["configs"], cached["runs"]
+    else:
+        configs, recs = [], []
+        for (n, _), run in zip(names, runs):
+            rec = record_of(run, root)
+            config = None
+            if rec.config:
+                plain = {k: v for k, v in rec.config.items() if k != "seed"}
+                if plain not in configs:
+                    configs.append(plain)
+                config = configs.index(plain)
+            recs.append({"name": n, "env": rec.env, "model": rec.model, "seed": rec.seed,
+                         "status": rec.status, "excluded": rec.excluded, "config": config,
+                         "summary": rec.summary, "values": rec.values, "solved": rec.solved})
+    out.update(configs=configs, runs=recs, bands=bands)
+    if use_cache:
+        tmp = f"{cache_path}.{os.getpid()}.tmp"
+        try:
+            with open(tmp, "w", encoding="utf-8") as f:
+                json.dump({"format": FORMAT, "code": CODE_VERSION, "key": key, "configs": configs,
+                           "runs": recs, "bands": bands}, f)
+            os.replace(tmp, cache_path)
+        except OSError as e:
+            out["cache_error"] = f"{cache_path}: {e.strerror or e}"
+            try:
+                os.remove(tmp)
+            except OSError:
+                pass
+    return out
+
+
+def _records(result, root):
+    d = result["dir"]
+    configs = result["configs"]
+    out = []
+    for r in result["runs"]:
+        path = os.path.join(d, r["name"])
+        config = {} if r["config"] is None else dict(configs[r["config"]], seed=r["seed"])
+        out.append(Record(path=path, rel=os.path.relpath(path, root), env=r["env"],
+                          model=r["model"], seed=r["seed"], status=r["status"],
+                          excluded=r["excluded"], config=config, summary=r["summary"],
+                          values=r["values"], solved=r["solved"]))
+    return out
+
+
+def load(root, window=20, jobs=1, cache=True, warn=print):
+    """The Sweep under `root`: every run folder (read or from its directory's cache) and every
+    run root/plan.tsv plans that has no folder ("missing"). `jobs` processes read directories
+    in parallel; cache=False neither reads nor writes caches. Cache files that cannot be
+    written are reported once through `warn` and otherwise ignored."""
+    by_dir = {}
+    for path, names in cr.run_folders(root):
+        d, n = os.path.split(path)
+        by_dir.setdefault(d, []).append((n, frozenset(names)))
+    tasks = [(d, names, root, (window,), cache) for d, names in by_dir.items()]
+    order = sorted(range(len(tasks)), key=lambda i: -len(tasks[i][1]))   # big first
+    if jobs > 1 and len(tasks) > 1:
+        with get_context("fork").Pool(min(jobs, len(tasks))) as pool:
+            done = dict(zip(order, pool.map(_read_dir, [tasks[i] for i in order], chunksize=1)))
+    else:
+        done = {i: _read_dir(tasks[i]) for i in order}
+    results = [done[i] for i in range(len(tasks))]
+    errors = [r["cache_error"] for r in results if r["cache_error"]]
+    if errors:
+        warn(f"cells: cannot write {len(errors)} cache file(s), e.g. {errors[0]}")
+    records = [rec for res in results for rec in _records(res, root)]
+    found = [r.path for r in records]
+    for run in cr.missing_runs(root, found):
+        records.append(Record(path=run.path, rel=os.path.relpath(run.path, root), env=run.env,
+                              model=run.model, seed=run.seed, status="missing",
+                              values={m: math.nan for m in mt.METRICS},
+                              solved={m: False for m, x in mt.METRICS.items() if x.solved}))
+    records.sort(key=_sort_key)
+    bands = _cell_bands(records, results, window)
+    return Sweep(root=root, window=window, records=records, bands=bands,
+                 read=sum(r["parsed"] for r in results),
+                 cached=sum(not r["parsed"] for r in results))
+
+
+def _cell_bands(records, results, window):
+    """{(env, model): band}: from the directory that holds all of a cell's usable runs, or,
+    for a cell spread over several directories (grid points of one model), recomputed from
+    the curves of all of them."""
+    where = {}
+    for r in records:
+        if r.usable:
+            where.setdefault((r.env, r.model), set()).add(os.path.dirname(r.path))
+    by_dir = {res["dir"]: res["bands"][str(window)] for res in results}
+    out = {}
+    for r in records:
+        cell = (r.env, r.model)
+        if cell in out:
+            continue
+        dirs = where.get(cell, set())
+        if not dirs:
+            out[cell] = None
+        elif len(dirs) == 1:
+            out[cell] = by_dir[next(iter(dirs))].get(f"{r.env}/{r.model}")
+        else:
+            runs = [cr.load_run(x.path) for x in records
+                    if (x.env, x.model) == cell and x.usable]
+            out[cell] = band([run.returns for run in runs], window)
+    return out
