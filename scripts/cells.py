@@ -198,13 +198,14 @@ def _read_dir(task):
 
 def _records(result, root):
     d = result["dir"]
+    rel_dir = os.path.relpath(d, root)
     configs = result["configs"]
     out = []
     for r in result["runs"]:
         path = os.path.join(d, r["name"])
         config = {} if r["config"] is None else dict(configs[r["config"]], seed=r["seed"])
-        out.append(Record(path=path, rel=os.path.relpath(path, root), env=r["env"],
-                          model=r["model"], seed=r["seed"], status=r["status"],
+        out.append(Record(path=path, rel=os.path.normpath(os.path.join(rel_dir, r["name"])),
+                          env=r["env"], model=r["model"], seed=r["seed"], status=r["status"],
                           excluded=r["excluded"], config=config, summary=r["summary"],
                           values=r["values"], solved=r["solved"]))
     return out

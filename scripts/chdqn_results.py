@@ -108,6 +108,22 @@ def _fill_empty_cells(body):
     return b.replace("\n,", "\nnan,").replace(",\n", ",nan\n")[1:]
 
 
+_PLAIN = np.zeros(256, dtype=bool)   # the bytes of chdqn's numbers, commas and newlines
+_PLAIN[np.frombuffer(b"0123456789.,+-eE\n", dtype=np.uint8)] = True
+
+
+def _plain_rows(body, fields):
+    """Whether `body` (rows ending in newlines) holds only digits, signs, points, exponents,
+    commas and newlines, with `fields` fields on every row: then parse_csv's per-line checks
+    cannot fail and are skipped (numpy over the bytes at once; the loop costs ~1 ms per
+    2,000 rows)."""
+    b = np.frombuffer(body.encode("utf-8"), dtype=np.uint8)
+    if b.size == 0 or not _PLAIN[b].all():
+        return False
+    commas = np.searchsorted(np.flatnonzero(b == 44), np.flatnonzero(b == 10))  # before each \n
+    return bool(np.all(np.diff(commas, prepend=0) == fields - 1))
+
+
 def parse_csv(text, name):
     """CSV text (chdqn's: numbers, no quoting) -> ({column: np.array}, problem).
 
@@ -120,12 +136,13 @@ def parse_csv(text, name):
         return {}, f"{name} ends mid-row (no newline after its last line)"
     header, _, body = text.partition("\n")
     header = header.rstrip("\r").split(",")
-    lines = body.splitlines()
-    if not lines:
-        return {}, f"{name} has a header and no rows"
-    for i, line in enumerate(lines, start=2):
-        if line.count(",") != len(header) - 1:
-            return {}, f"{name} line {i} has {line.count(',') + 1} fields, the header {len(header)}"
+    if not _plain_rows(body, len(header)):
+        lines = body.splitlines()
+        if not lines:
+            return {}, f"{name} has a header and no rows"
+        for i, line in enumerate(lines, start=2):
+            if line.count(",") != len(header) - 1:
+                return {}, f"{name} line {i} has {line.count(',') + 1} fields, the header {len(header)}"
     try:
         values = np.loadtxt(io.StringIO(_fill_empty_cells(body)), delimiter=",",
                             ndmin=2, dtype=float)

@@ -721,16 +721,19 @@ def make_report(root, out_dir=None, window=20, paper_path=None, power_sims=20_00
     if memo:
         stats.load_memo(memo)
     # A first pass records the bootstraps and the power table that are not cached; they are
-    # computed in parallel, then the real pass finds every one of them.
+    # computed in parallel, then a second pass finds every one of them (with nothing to
+    # compute, the first pass was the real one).
     pool = get_context("fork").Pool(jobs) if jobs > 1 else None
     try:
-        with stats.deferred(pool):
-            statistics(groups, scores, families, paper, power_sims)
+        with stats.deferred(pool) as first:
+            result = statistics(groups, scores, families, paper, power_sims)
     finally:
         if pool is not None:
             pool.close()
             pool.join()
-    st, pairs, judged, power_data = statistics(groups, scores, families, paper, power_sims)
+    if first.misses:
+        result = statistics(groups, scores, families, paper, power_sims)
+    st, pairs, judged, power_data = result
     if memo and not stats.save_memo(memo):
         print(f"report.py: cannot write {memo} (statistics not cached)", file=sys.stderr)
 

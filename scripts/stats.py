@@ -60,7 +60,8 @@ ALPHA = 0.05
 MARGIN = (0.36, 0.64)   # equivalence margin on P(X > Y): Vargha-Delaney "medium", A = 0.64
 N_BOOT = 20_000
 EXACT_MAX = 50          # exact p-values (and index-gathering IQM bootstraps) up to 50 runs per side
-CHUNK = 1 << 19         # elements per block in the blocked bootstrap loops (~4 MB of float64)
+CHUNK = 1 << 15         # elements per block of the bootstrap loops (256 KB of float64: blocks
+                        # of MBs cost 3x the time in page faults on this VM)
 
 
 # ------------------------------------------------------------------------------------ memo
@@ -115,18 +116,27 @@ def _compute(item):
     return key, _memoised[name](*args)
 
 
+class Deferred:
+    """What `deferred` recorded: `misses`, the number of results computed on leaving it (0:
+    everything the block asked for was memoised, so what it computed is real)."""
+    misses = 0
+
+
 @contextlib.contextmanager
 def deferred(pool=None):
     """Inside the block, memoised functions record their misses and return placeholders; on
     exit the misses are computed (with `pool.imap_unordered` if a pool is given) and memoised, so
-    running the same code again returns real results without recomputing anything."""
+    running the same code again returns real results without recomputing anything. Yields a
+    `Deferred`."""
     global _pending
     _pending = {}
+    record = Deferred()
     try:
-        yield
-        items = sorted(_pending.items(), key=lambda kv: kv[1][0] != "power_table")
+        yield record
+        items = sorted(_pending.items(), key=lambda kv: kv[1][0] != "_power_table")
     finally:
         _pending = None
+    record.misses = len(items)
     results = (pool.imap_unordered(_compute, items) if pool is not None and len(items) > 1
                else map(_compute, items))
     for key, value in results:
@@ -383,12 +393,29 @@ def _resample(x, rng, n_boot):
     return x[rng.integers(0, x.size, size=(n_boot, x.size))]
 
 
-def _draw_indices(n, rng, n_boot):
-    """The uniform indices of n_boot resamples of size n, (n_boot, n), in one call (the
-    generator's stream then does not depend on how the caller blocks its work). numpy draws the
-    same values for int32 as for `_resample`'s int64 (one 32-bit path for bounds below 2^32;
-    tested), in half the memory."""
-    return rng.integers(0, n, size=(n_boot, n), dtype=np.int32)
+def _blocks(n_boot, n):
+    """Row ranges [a, b) of about CHUNK elements each."""
+    step = max(1, CHUNK // max(n, 1))
+    return [(a, min(a + step, n_boot)) for a in range(0, n_boot, step)]
+
+
+def _index_blocks(n, rng, n_boot, width=None):
+    """(a, b, indices) for the row blocks (of about CHUNK / `width` rows, default n) of the
+    uniform indices of n_boot resamples of size n: together the values of one
+    rng.integers(0, n, (n_boot, n)) call (numpy's generators carry their 32-bit half-words
+    across calls, and draw int32 the values they draw for int64; both tested), without the
+    n_boot x n array."""
+    for a, b in _blocks(n_boot, width or n):
+        yield a, b, rng.integers(0, n, size=(b - a, n), dtype=np.int32)
+
+
+def _skipped(rng, n, n_boot):
+    """A copy of `rng` advanced past `_index_blocks(n, rng, n_boot)` (rng itself unchanged)."""
+    g = np.random.Generator(type(rng.bit_generator)())
+    g.bit_generator.state = rng.bit_generator.state
+    for _ in _index_blocks(n, g, n_boot):
+        pass
+    return g
 
 
 def _counts(idx, n):
@@ -398,19 +425,12 @@ def _counts(idx, n):
     return np.bincount(flat.ravel(), minlength=rows * n).reshape(rows, n)
 
 
-def _blocks(n_boot, n):
-    """Row ranges of about CHUNK elements each (fresh multi-MB arrays cost page faults)."""
-    step = max(1, CHUNK // max(n, 1))
-    return [(s, min(s + step, n_boot)) for s in range(0, n_boot, step)]
-
-
 def _resample_counts(n, rng, n_boot):
     """How often each of n runs is drawn in each of n_boot resamples of size n, (n_boot, n)
     (the multinomial counts, from uniform indices: numpy's multinomial is 20x slower)."""
-    idx = _draw_indices(n, rng, n_boot)
     out = np.empty((n_boot, n))
-    for a, b in _blocks(n_boot, n):
-        out[a:b] = _counts(idx[a:b], n)
+    for a, b, idx in _index_blocks(n, rng, n_boot):
+        out[a:b] = _counts(idx, n)
     return out
 
 
@@ -440,10 +460,9 @@ def iqm_ci(x, n_boot=N_BOOT):
 def _iqm_ci_counts(x, n_boot):
     n = x.size
     cut = iqm_trimmed(n)
-    idx = _draw_indices(n, data_rng("iqm", x), n_boot)   # = _resample's draws (tested)
     means = np.empty(n_boot)
-    for a, b in _blocks(n_boot, n):
-        upto = np.cumsum(_counts(idx[a:b], n), axis=1)    # resample positions below each value
+    for a, b, idx in _index_blocks(n, data_rng("iqm", x), n_boot):   # _resample's draws
+        upto = np.cumsum(_counts(idx, n), axis=1)    # resample positions below each value
         inside = np.clip(upto, cut, n - cut)
         inside[:, 1:] -= inside[:, :-1].copy()
         inside[:, 0] -= cut
@@ -478,16 +497,17 @@ def _prob_improvement_ci(kx, ky, n_boot):
     x, y = np.frombuffer(kx), np.frombuffer(ky)
     n, m = x.size, y.size
     rng = data_rng("prob_improvement", x, y)
-    ix = _draw_indices(n, rng, n_boot)
-    iy = _draw_indices(m, rng, n_boot)
+    # The X resamples are drawn first, then the Y resamples, from one stream: walk both at once
+    # from `rng` and from a copy of it advanced past the X draws.
+    width = max(n, m)
+    y_blocks = _index_blocks(m, _skipped(rng, n, n_boot), n_boot, width)
     below, tied = _below_and_tied(x, y)
     values = np.empty(n_boot)
-    for a, b in _blocks(n_boot, max(n, m)):
+    for (a, b, ix), (_, _, iy) in zip(_index_blocks(n, rng, n_boot, width), y_blocks):
         cy = np.zeros((b - a, m + 1), dtype=np.int64)
-        np.cumsum(_counts(iy[a:b], m), axis=1, out=cy[:, 1:])   # cy[:, k] = draws of y_0..y_k-1
-        lo = cy[:, below]
-        score = lo + 0.5 * (cy[:, below + tied] - lo)            # (cy M^T) per x_i
-        values[a:b] = (_counts(ix[a:b], n) * score).sum(axis=1)
+        np.cumsum(_counts(iy, m), axis=1, out=cy[:, 1:])   # cy[:, k]: draws of y_0 .. y_k-1
+        twice = cy[:, below] + cy[:, below + tied]          # 2 (cy M^T)_i, an integer
+        values[a:b] = 0.5 * (_counts(ix, n) * twice).sum(axis=1)
     return _percentile_ci(values / (n * m))
 
 
@@ -688,12 +708,11 @@ def performance_profile(scores, taus, n_boot=2000):
     # A resample's fraction above tau is the count of its draws past s's last value <= tau:
     # read off cumulative counts (the same draws as resampling s; exact, so bit-identical).
     n = s.size
-    idx = _draw_indices(n, data_rng("profile", s), n_boot)   # = _resample's draws (tested)
     at_or_below = np.searchsorted(s, taus, "right")
     boot = np.empty((n_boot, taus.size))
-    for a, b in _blocks(n_boot, n):
+    for a, b, idx in _index_blocks(n, data_rng("profile", s), n_boot):   # _resample's draws
         upto = np.zeros((b - a, n + 1), dtype=np.int64)
-        np.cumsum(_counts(idx[a:b], n), axis=1, out=upto[:, 1:])
+        np.cumsum(_counts(idx, n), axis=1, out=upto[:, 1:])
         boot[a:b] = (n - upto[:, at_or_below]) / n
     return frac, np.percentile(boot, 2.5, axis=0), np.percentile(boot, 97.5, axis=0)
 

@@ -380,12 +380,21 @@ def test_fast_forms_are_bit_identical_to_the_pair_matrix(n, m, tied):
                           reference_resample_counts(n, stats.data_rng("c", x), 999))
 
 
-def test_int32_draws_are_the_int64_draws():
-    """_draw_indices (int32) stands in for _resample's int64 draws: numpy must draw the same."""
+def test_blockwise_int32_draws_are_one_int64_draw():
+    """_index_blocks stands in for _resample's one int64 call: numpy must draw the same values
+    for int32 and in row blocks (its generators keep their spare 32-bit half-words), and
+    _skipped must land where the draws end."""
     for n in (2, 3, 10, 999, 1000, 40_000):
-        a = np.random.default_rng(n).integers(0, n, size=(50, n))
-        b = stats._draw_indices(n, np.random.default_rng(n), 50)
-        assert b.dtype == np.int32 and np.array_equal(a, b)
+        one = np.random.default_rng(n).integers(0, n, size=(300, n))
+        rng = np.random.default_rng(n)
+        blocks = list(stats._index_blocks(n, rng, 300, width=n * 37))
+        assert len(blocks) > 1 or n < 4000
+        assert all(i.dtype == np.int32 for _, _, i in blocks)
+        assert np.array_equal(one, np.concatenate([i for _, _, i in blocks]))
+        after = np.random.default_rng(n)
+        after.integers(0, n, size=(300, n))
+        skipped = stats._skipped(np.random.default_rng(n), n, 300)
+        assert np.array_equal(after.integers(0, 7, 99), skipped.integers(0, 7, 99))
 
 
 @pytest.mark.parametrize("n, tied", [(51, False), (120, True), (400, False)])
