@@ -155,6 +155,7 @@ def _read_dir(task):
         out.update(configs=cached["configs"], runs=cached["runs"], bands=cached["bands"])
         return out
     # Parse: every run (no cache), or only the usable runs' curves (a cache without this window).
+    out["parsed"] = True
     runs = [cr.load_run(os.path.join(d, n), files=files[n]) for n, _ in names]
     returns = {}
     for r in sorted(runs, key=_sort_key):

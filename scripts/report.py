@@ -717,7 +717,10 @@ def make_report(root, out_dir=None, window=20, paper_path=None, power_sims=20_00
     families = paper.get("families") or {}
     scores = sweep_scores(groups)
 
-    memo = os.path.join(root, ".stats_cache.json") if cache and not from_aggregates else None
+    if sweep.source == "run folders":
+        print(f"report.py: {len(runs)} runs; {sweep.read + sweep.cached} run directories, "
+              f"{sweep.read} read, {sweep.cached} from their {cells.CACHE}")
+    memo = os.path.join(root, ".stats_cache.json") if cache else None
     if memo:
         stats.load_memo(memo)
     # A first pass records the bootstraps and the power table that are not cached; they are

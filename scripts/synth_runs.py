@@ -18,9 +18,10 @@ are planned but missing and 0.1% are cut off without a summary.json (partial), s
 bookkeeping paths run too.
 
 Deterministic: every run draws from numpy.random.default_rng([seed, env, model, run seed]), so
-the same arguments give byte-identical folders, and a run's files do not depend on how many
-seeds, envs or models are generated beside it (seeds 0-9 of a 1,000-seed sweep are the 10-seed
-sweep's).
+the same arguments give byte-identical folders, and a run's config.yaml, curve.csv and eval.csv
+do not depend on how many seeds, envs or models are generated beside it (seeds 0-9 of a
+1,000-seed sweep are the 10-seed sweep's; summary.json's `population` is the cell's seed
+count).
 """
 
 import argparse
