@@ -131,9 +131,24 @@ def _sort_key(r):
 
 
 # ----------------------------------------------------------------------------- per folder
+def _read_cache(path, key):
+    """(header, payload text) of a cache file made under `key`, or None. The file is a JSON
+    header line ({format, code, key, windows}) and a JSON payload line ({configs, runs,
+    bands}); the payload is parsed by the caller only (a worker passes the text on)."""
+    try:
+        with open(path, encoding="utf-8") as f:
+            header = json.loads(f.readline())
+            if not isinstance(header, dict) or header.get("key") != key:
+                return None
+            return header, f.read()
+    except (OSError, ValueError):
+        return None
+
+
 def _read_dir(task):
-    """Reads the run folders `names` of directory `d` (cache or files); returns what the
-    parent needs, as plain data."""
+    """Reads the run folders `names` of directory `d` from its cache or from the files; returns
+    {dir, parsed, cache_error, payload}, the payload as JSON text (cheap to pass between
+    processes)."""
     d, names, root, windows, use_cache = task
     files = {n: cr.read_run_files(os.path.join(d, n), listing) for n, listing in names}
     h = hashlib.sha256(b"%d %s\n" % (FORMAT, CODE_VERSION.encode()))
@@ -141,32 +156,25 @@ def _read_dir(task):
         h.update(f"{n} {_digest(files[n])}\n".encode())
     key = h.hexdigest()
     cache_path = os.path.join(d, CACHE)
-    cached = None
-    if use_cache:
-        try:
-            with open(cache_path, encoding="utf-8") as f:
-                cached = json.load(f)
-        except (OSError, ValueError):
-            cached = None
-        if not isinstance(cached, dict) or cached.get("key") != key:
-            cached = None
-    out = {"dir": d, "parsed": cached is None, "cache_error": ""}
-    if cached is not None and all(str(w) in cached["bands"] for w in windows):
-        out.update(configs=cached["configs"], runs=cached["runs"], bands=cached["bands"])
+    cached = _read_cache(cache_path, key) if use_cache else None
+    out = {"dir": d, "parsed": False, "cache_error": ""}
+    if cached is not None and all(w in cached[0]["windows"] for w in windows):
+        out["payload"] = cached[1]
         return out
     # Parse: every run (no cache), or only the usable runs' curves (a cache without this window).
     out["parsed"] = True
+    payload = json.loads(cached[1]) if cached is not None else None
     runs = [cr.load_run(os.path.join(d, n), files=files[n]) for n, _ in names]
     returns = {}
     for r in sorted(runs, key=_sort_key):
         if r.usable:
             returns.setdefault(f"{r.env}/{r.model}", []).append(r.returns)
-    bands = dict(cached["bands"]) if cached is not None else {}
+    bands = payload["bands"] if payload is not None else {}
     for w in windows:
         if str(w) not in bands:
             bands[str(w)] = {cell: band(ret, w) for cell, ret in returns.items()}
-    if cached is not None:
-        configs, recs = cached["configs"], cached["runs"]
+    if payload is not None:
+        configs, recs = payload["configs"], payload["runs"]
     else:
         configs, recs = [], []
         for (n, _), run in zip(names, runs):
@@ -180,13 +188,14 @@ def _read_dir(task):
             recs.append({"name": n, "env": rec.env, "model": rec.model, "seed": rec.seed,
                          "status": rec.status, "excluded": rec.excluded, "config": config,
                          "summary": rec.summary, "values": rec.values, "solved": rec.solved})
-    out.update(configs=configs, runs=recs, bands=bands)
+    out["payload"] = json.dumps({"configs": configs, "runs": recs, "bands": bands})
     if use_cache:
+        header = {"format": FORMAT, "code": CODE_VERSION, "key": key,
+                  "windows": sorted(int(w) for w in bands)}
         tmp = f"{cache_path}.{os.getpid()}.tmp"
         try:
             with open(tmp, "w", encoding="utf-8") as f:
-                json.dump({"format": FORMAT, "code": CODE_VERSION, "key": key, "configs": configs,
-                           "runs": recs, "bands": bands}, f)
+                f.write(json.dumps(header) + "\n" + out["payload"])
             os.replace(tmp, cache_path)
         except OSError as e:
             out["cache_error"] = f"{cache_path}: {e.strerror or e}"
@@ -229,6 +238,8 @@ def load(root, window=20, jobs=1, cache=True, warn=print):
     else:
         done = {i: _read_dir(tasks[i]) for i in order}
     results = [done[i] for i in range(len(tasks))]
+    for r in results:
+        r.update(json.loads(r.pop("payload")))
     errors = [r["cache_error"] for r in results if r["cache_error"]]
     if errors:
         warn(f"cells: cannot write {len(errors)} cache file(s), e.g. {errors[0]}")

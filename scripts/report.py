@@ -37,10 +37,14 @@ of scripts/aggregate.py instead of the run folders (same tables, verdicts and fi
 """
 
 import argparse
+import hashlib
+import importlib.metadata
 import json
 import math
 import os
+import resource
 import sys
+import time
 from multiprocessing import get_context
 
 import numpy as np
@@ -180,7 +184,46 @@ def env_stats(models, scores):
 
 
 # ------------------------------------------------------------------------------------ figures
-def save_figure(fig, ax, stem):
+def _figure_code():
+    h = hashlib.sha256(importlib.metadata.version("matplotlib").encode())
+    here = os.path.dirname(os.path.abspath(__file__))
+    for name in ("report.py", "stats.py", "metrics.py", "chdqn_results.py"):
+        with open(os.path.join(here, name), "rb") as f:
+            h.update(f.read())
+    return h.hexdigest()
+
+
+FIGURE_CODE = _figure_code()
+
+
+def figure_key(kind, *parts):
+    """A hash of everything a figure is drawn from: its data, this code, matplotlib's version."""
+    h = hashlib.sha256(f"figure {kind} {FIGURE_CODE}".encode())
+    for p in parts:
+        h.update(np.asarray(p, dtype=float).tobytes() if isinstance(p, (list, np.ndarray))
+                 else repr(p).encode())
+        h.update(b"|")
+    return h.hexdigest()
+
+
+def _file_digest(path):
+    with open(path, "rb") as f:
+        return hashlib.sha256(f.read()).hexdigest()
+
+
+def figure_current(stem, key):
+    """Whether stem.png and stem.pdf hold what the figure of `key` was drawn as (recorded in
+    the statistics cache by `save_figure`): then drawing it again would write the same bytes."""
+    want = stats.memo_get(key)
+    if not isinstance(want, dict) or not want:
+        return False
+    try:
+        return all(_file_digest(f"{stem}.{ext}") == digest for ext, digest in want.items())
+    except OSError:
+        return False
+
+
+def save_figure(fig, ax, stem, key=None):
     """Grid, legend, layout; writes stem.png and stem.pdf; returns the paths."""
     import matplotlib.pyplot as plt
     ax.grid(alpha=0.3)
@@ -191,12 +234,20 @@ def save_figure(fig, ax, stem):
         # No creation date in the PDF, so a regenerated report is byte-identical.
         fig.savefig(p, dpi=130, metadata={"CreationDate": None} if p.endswith(".pdf") else None)
     plt.close(fig)
+    if key is not None:
+        stats.memo_put(key, {p.rsplit(".", 1)[1]: _file_digest(p) for p in paths})
     return paths
 
 
 def plot_curves(env, models, bands, window, out_dir):
     """bands: {model: cells.band(...) or None}: mean and band per model, one line each however
-    many seeds stand behind it."""
+    many seeds stand behind it. Not redrawn when the files already hold this figure."""
+    stem = os.path.join(out_dir, f"curves_{env}")
+    drawn = [(m, bands[m]) for m in model_order(models) if bands.get(m) is not None]
+    key = figure_key("curves", env, window, *[x for m, b in drawn for x in
+                                              (m, b["runs"], b["mean"], b["lo"], b["hi"])])
+    if figure_current(stem, key):
+        return [f"{stem}.png", f"{stem}.pdf"]
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -218,18 +269,24 @@ def plot_curves(env, models, bands, window, out_dir):
                  f"episodes", fontsize=9)
     ax.set_xlabel("episode")
     ax.set_ylabel("return (unshaped)")
-    return save_figure(fig, ax, os.path.join(out_dir, f"curves_{env}"))
+    return save_figure(fig, ax, stem, key)
 
 
 def plot_profiles(env, models, scores, out_dir):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    """Not redrawn when the files already hold this figure."""
     all_scores = np.concatenate([scores[m][PRIMARY] for m in models])
     all_scores = all_scores[np.isfinite(all_scores)]
     if not all_scores.size:
         return []
+    stem = os.path.join(out_dir, f"profile_{env}")
+    key = figure_key("profile", env, *[x for m in model_order(models)
+                                       for x in (m, np.sort(scores[m][PRIMARY]))])
+    if figure_current(stem, key):
+        return [f"{stem}.png", f"{stem}.pdf"]
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
     lo, hi = all_scores.min(), all_scores.max()
     pad = 0.05 * (hi - lo if hi > lo else 1.0)
     taus = np.linspace(lo - pad, hi + pad, 200)
@@ -250,7 +307,7 @@ def plot_profiles(env, models, scores, out_dir):
     ax.set_xlabel(rf"{mt.METRICS[PRIMARY].title} score $\tau$ "
                   f"({mt.METRICS[PRIMARY].definition})", fontsize=8)
     ax.set_ylabel(r"fraction of runs with score > $\tau$")
-    return save_figure(fig, ax, os.path.join(out_dir, f"profile_{env}"))
+    return save_figure(fig, ax, stem, key)
 
 
 # ------------------------------------------------------------------------------------- tables
@@ -685,6 +742,27 @@ def statistics(groups, scores, families, paper, power_sims):
     return st, pairs, judged, power
 
 
+class Timings:
+    """Wall and CPU seconds (this process and its finished workers) per phase of a report."""
+
+    def __init__(self):
+        self.phases = []
+        self._last = self._now()
+
+    @staticmethod
+    def _now():
+        me, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+        return time.perf_counter(), me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+
+    def mark(self, phase):
+        now = self._now()
+        self.phases.append((phase, now[0] - self._last[0], now[1] - self._last[1]))
+        self._last = now
+
+    def text(self):
+        return "; ".join(f"{p} {w:.1f} s ({c:.1f} s CPU)" for p, w, c in self.phases)
+
+
 def default_jobs():
     return max(1, min(os.cpu_count() or 1, 8))
 
@@ -698,11 +776,13 @@ def load_input(root, window, jobs, cache, from_aggregates):
 
 
 def make_report(root, out_dir=None, window=20, paper_path=None, power_sims=20_000, jobs=1,
-                cache=True, from_aggregates=False):
+                cache=True, from_aggregates=False, timings=None):
     """Writes the report of the sweep `root` to out_dir (default <root>/report); returns
     out_dir. jobs: processes for reading run folders and for the statistics' cache misses;
     cache: use and update <cell>/.cell_cache.json and <root>/.stats_cache.json;
-    from_aggregates: read <root>/aggregate/ (scripts/aggregate.py) instead of the run folders."""
+    from_aggregates: read <root>/aggregate/ (scripts/aggregate.py) instead of the run folders;
+    timings: a Timings to mark the phases in."""
+    timings = timings or Timings()
     out_dir = out_dir or os.path.join(root, "report")
     os.makedirs(out_dir, exist_ok=True)
     sweep = load_input(root, window, jobs, cache, from_aggregates)
@@ -716,6 +796,7 @@ def make_report(root, out_dir=None, window=20, paper_path=None, power_sims=20_00
     paper = cr.read_yaml_file(paper_path) if paper_path and os.path.exists(paper_path) else {}
     families = paper.get("families") or {}
     scores = sweep_scores(groups)
+    timings.mark("read")
 
     if sweep.source == "run folders":
         print(f"report.py: {len(runs)} runs; {sweep.read + sweep.cached} run directories, "
@@ -737,8 +818,7 @@ def make_report(root, out_dir=None, window=20, paper_path=None, power_sims=20_00
     if first.misses:
         result = statistics(groups, scores, families, paper, power_sims)
     st, pairs, judged, power_data = result
-    if memo and not stats.save_memo(memo):
-        print(f"report.py: cannot write {memo} (statistics not cached)", file=sys.stderr)
+    timings.mark("statistics")
 
     n_used = sum(r.usable for r in runs)
     parts = [f"# Report: {os.path.basename(os.path.normpath(root))}", "",
@@ -757,6 +837,9 @@ def make_report(root, out_dir=None, window=20, paper_path=None, power_sims=20_00
         models = groups[env]
         plot_curves(env, models, {m: sweep.bands.get((env, m)) for m in models}, window, out_dir)
         plot_profiles(env, models, scores[env], out_dir)
+    timings.mark("figures")
+    for env in cr.env_order(groups):
+        models = groups[env]
         pair_mds = {metric: pairwise_table(env, models, scores[env], metric, pairs[env][metric],
                                            out_dir)
                     for metric in PAIRWISE_METRICS}
@@ -785,6 +868,9 @@ def make_report(root, out_dir=None, window=20, paper_path=None, power_sims=20_00
         json.dump(clean({"cells": st, "pairwise": pairs, "families": judged, "power": power_data,
                          "excluded": {r.rel: r.excluded for r in excluded},
                          "rule": stats.VERDICT_RULE}), f, indent=1, sort_keys=True)
+    if memo and not stats.save_memo(memo):
+        print(f"report.py: cannot write {memo} (statistics not cached)", file=sys.stderr)
+    timings.mark("tables")
     return out_dir
 
 
@@ -801,9 +887,13 @@ def main():
                     help="neither read nor write .cell_cache.json / .stats_cache.json")
     ap.add_argument("--from-aggregates", action="store_true",
                     help="read <root>/aggregate/ (scripts/aggregate.py), not the run folders")
+    ap.add_argument("--timings", action="store_true", help="print where the time went")
     a = ap.parse_args()
+    timings = Timings()
     out = make_report(a.root, a.out, a.window, a.paper, jobs=max(1, a.jobs), cache=not a.no_cache,
-                      from_aggregates=a.from_aggregates)
+                      from_aggregates=a.from_aggregates, timings=timings)
+    if a.timings:
+        print(f"report.py: {timings.text()}")
     print(f"report: {os.path.join(out, 'report.md')}")
 
 

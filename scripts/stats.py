@@ -111,6 +111,18 @@ def memoised(placeholder):
     return wrap
 
 
+def memo_get(key):
+    """The memoised value under `key` (a caller's own hash), or None; kept in the saved memo."""
+    _used.add(key)
+    return _memo.get(key)
+
+
+def memo_put(key, value):
+    """Memoises a JSON-able `value` under a caller's own `key`."""
+    _used.add(key)
+    _memo[key] = value
+
+
 def _compute(item):
     key, (name, args) = item
     return key, _memoised[name](*args)

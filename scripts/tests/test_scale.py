@@ -186,6 +186,21 @@ def test_report_with_caches_and_jobs_is_the_report_without(synth, tmp_path):
     assert calls == []
     same_reports(plain, cold)
     same_reports(plain, warm)
+    # figures whose files already hold what their data draw are not drawn again
+    drawn = []
+    real_save = report.save_figure
+    report.save_figure = lambda *a, **k: drawn.append(a[2]) or real_save(*a, **k)
+    try:
+        make_report(synth, warm)
+        assert drawn == []
+        with open(os.path.join(warm, "profile_acrobot.pdf"), "ab") as f:
+            f.write(b"%")
+        os.remove(os.path.join(warm, "curves_cartpole.png"))
+        make_report(synth, warm)
+    finally:
+        report.save_figure = real_save
+    assert sorted(os.path.basename(d) for d in drawn) == ["curves_cartpole", "profile_acrobot"]
+    same_reports(plain, warm)
     md = open(os.path.join(warm, "report.md")).read()
     assert "1 excluded (files disagree with summary.json)" in md and "1 diverged" in md
 
