@@ -166,7 +166,8 @@ def learning_curve(spec, model, rng):
     plateau = spec.low if never else float(np.clip(rng.normal(mean, sd), spec.low, spec.high))
     mid = max(10.0, rng.normal(*spec.midpoint))
     level = spec.low + (plateau - spec.low) / (1 + np.exp(-(e - mid) / (0.2 * mid)))
-    noise = rng.normal(0, spec.noise, n) * np.clip(4 * (level - spec.low) / (spec.high - spec.low), 0.2, 1)
+    learned = np.clip(4 * (level - spec.low) / (spec.high - spec.low), 0.2, 1)
+    noise = rng.normal(0, spec.noise, n) * learned
     returns = np.clip(np.rint(level + noise), spec.low, spec.high)
     progress = (level - spec.low) / (plateau - spec.low) if plateau > spec.low else 0 * level
     greedy = np.clip(level + 0.3 * (spec.high - plateau) * progress, spec.low, spec.high)
@@ -315,8 +316,8 @@ def generate(root, seeds=1000, envs=("cartpole", "mountaincar", "acrobot"),
             done = all(s in ("completed", "diverged") for s in st)
             dirs = ",".join(f"{sweep_dir}/{e}/{m}/seed{s}" for s in seed_list)
             f.write(f"{e}/{m}\t{'done' if done else 'pending'}\t{e}\t{m}\t"
-                    f"{','.join(map(str, seed_list))}\t{spec.episodes * 200}\t{sweep_dir}/{e}/{m}/job.yaml"
-                    f"\t{dirs}\t{spec.episodes}\n")
+                    f"{','.join(map(str, seed_list))}\t{spec.episodes * 200}\t"
+                    f"{sweep_dir}/{e}/{m}/job.yaml\t{dirs}\t{spec.episodes}\n")
     counts = {}
     for st in statuses:
         for s in st:
@@ -331,7 +332,8 @@ def main():
     ap.add_argument("--envs", default="cartpole,mountaincar,acrobot")
     ap.add_argument("--models", default="mlp,cheb4,cheb6,cheb8")
     ap.add_argument("--seed", type=int, default=0, help="generator seed")
-    ap.add_argument("--weights", action="store_true", help="also model.pt and .lock, sized like chdqn's")
+    ap.add_argument("--weights", action="store_true",
+                    help="also model.pt and .lock, sized like chdqn's")
     ap.add_argument("--jobs", type=int, default=1, help="processes")
     a = ap.parse_args()
     envs = a.envs.split(",")
