@@ -185,10 +185,10 @@ def main():
     ap.add_argument("root", help="sweep folder, e.g. results/paper10")
     ap.add_argument("--out", help=f"output folder (default: <root>/{DIR})")
     ap.add_argument("--window", type=int, default=20, help="moving-average window (episodes)")
-    ap.add_argument("--jobs", type=int, default=max(1, min(os.cpu_count() or 1, 8)))
+    ap.add_argument("--jobs", type=int, default=None, help="processes (default: as report.py)")
     ap.add_argument("--no-cache", action="store_true", help="do not use .cell_cache.json files")
     a = ap.parse_args()
-    sweep = cells.load(a.root, a.window, max(1, a.jobs), not a.no_cache,
+    sweep = cells.load(a.root, a.window, None if a.jobs is None else max(1, a.jobs), not a.no_cache,
                        warn=lambda msg: print(f"aggregate.py: {msg}", file=sys.stderr))
     if not sweep.records:
         raise SystemExit(f"aggregate.py: no run folders under {a.root}")

@@ -27,7 +27,7 @@ repo=$(pwd)
 seeds="10 100 1000"
 dir=/tmp/chdqn-bench-report
 repeats=1
-jobs=$(nproc 2>/dev/null || echo 2)
+jobs=""                      # report.py's default unless --jobs N
 baseline=""
 weights=""
 while [ $# -gt 0 ]; do
@@ -71,13 +71,13 @@ clear_caches() {
 }
 
 echo "machine: $(nproc) cores, $(awk '/MemTotal/ {printf "%.0f GiB", $2 / 1048576}' /proc/meminfo), $(uname -sr); python $($py -c 'import sys, numpy, scipy; print(sys.version.split()[0], "numpy", numpy.__version__, "scipy", scipy.__version__)')"
-echo "report: $(git log -1 --format='%h %s' | cut -c1-70); --jobs $jobs"
+echo "report: $(git log -1 --format='%h %s' | cut -c1-70); ${jobs:+--jobs $jobs}"
 for n in $seeds; do
   root="$dir/synth$n"
   size=$((n * 12))
   if [ ! -f "$root/plan.tsv" ]; then
     echo "generating $size synthetic runs into $root"
-    $py scripts/synth_runs.py "$root" --seeds "$n" --jobs "$jobs" $weights > /dev/null
+    $py scripts/synth_runs.py "$root" --seeds "$n" --jobs "$(nproc)" $weights > /dev/null
   fi
   find "$root" -name "*.csv" -exec cat {} + > /dev/null   # the page cache warm for every measurement
   echo "$size runs: $(du -sh "$root" | cut -f1), $(find "$root" -type f | wc -l) files"
@@ -87,17 +87,17 @@ for n in $seeds; do
     if [ -n "$baseline" ]; then
       measure "$size" baseline bash -c "ulimit -v 8000000; exec $py $base/report.py $root --out $root/report-baseline --paper $paper"
     fi
-    measure "$size" cold $py scripts/report.py "$root" --jobs "$jobs"
-    measure "$size" warm $py scripts/report.py "$root" --jobs "$jobs"
+    measure "$size" cold $py scripts/report.py "$root" ${jobs:+--jobs "$jobs"}
+    measure "$size" warm $py scripts/report.py "$root" ${jobs:+--jobs "$jobs"}
     aside="$dir/aside"
     rm -rf "$aside" && mkdir -p "$aside"
     for s in 1 2 3 4 5; do mv "$root/cartpole/mlp/seed$s" "$aside/"; done
-    $py scripts/report.py "$root" --jobs "$jobs" > /dev/null
+    $py scripts/report.py "$root" ${jobs:+--jobs "$jobs"} > /dev/null
     for s in 1 2 3 4 5; do mv "$aside/seed$s" "$root/cartpole/mlp/"; done
-    measure "$size" new-runs $py scripts/report.py "$root" --jobs "$jobs"
-    measure "$size" aggregate $py scripts/aggregate.py "$root" --jobs "$jobs"
+    measure "$size" new-runs $py scripts/report.py "$root" ${jobs:+--jobs "$jobs"}
+    measure "$size" aggregate $py scripts/aggregate.py "$root" ${jobs:+--jobs "$jobs"}
     measure "$size" from-agg $py scripts/report.py "$root" --from-aggregates --no-cache \
-      --out "$root/report-aggregate" --jobs "$jobs"
+      --out "$root/report-aggregate" ${jobs:+--jobs "$jobs"}
     if diff -rq "$root/report" "$root/report-aggregate" > /dev/null; then
       echo "        report from the aggregates: byte-identical to the report from the run folders"
     else

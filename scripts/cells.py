@@ -33,7 +33,9 @@ import stats  # noqa: E402
 
 CACHE = ".cell_cache.json"
 FORMAT = 1
+PARALLEL_MIN_RUNS = 500   # below this, worker processes cost more than they save (jobs=None)
 SUMMARY_KEYS = ("wall_s", "parameters")   # the summary.json fields the report reads
+COLUMNS = {"curve.csv": ("episode", "return")}   # the curve columns metrics.py and the checks read
 
 
 def _code_version():
@@ -164,7 +166,7 @@ def _read_dir(task):
     # Parse: every run (no cache), or only the usable runs' curves (a cache without this window).
     out["parsed"] = True
     payload = json.loads(cached[1]) if cached is not None else None
-    runs = [cr.load_run(os.path.join(d, n), files=files[n]) for n, _ in names]
+    runs = [cr.load_run(os.path.join(d, n), files=files[n], columns=COLUMNS) for n, _ in names]
     returns = {}
     for r in sorted(runs, key=_sort_key):
         if r.usable:
@@ -221,16 +223,25 @@ def _records(result, root):
     return out
 
 
+def default_jobs(runs):
+    """Processes for `runs` runs when the caller does not say: the cores (at most 8) from
+    PARALLEL_MIN_RUNS runs on, else 1 (forking and copy-on-write page faults cost more than a
+    small sweep's whole report)."""
+    return max(1, min(os.cpu_count() or 1, 8)) if runs >= PARALLEL_MIN_RUNS else 1
+
+
 def load(root, window=20, jobs=1, cache=True, warn=print):
     """The Sweep under `root`: every run folder (read or from its directory's cache) and every
     run root/plan.tsv plans that has no folder ("missing"). `jobs` processes read directories
-    in parallel; cache=False neither reads nor writes caches. Cache files that cannot be
-    written are reported once through `warn` and otherwise ignored."""
+    in parallel (None: `default_jobs`); cache=False neither reads nor writes caches. Cache files
+    that cannot be written are reported once through `warn` and otherwise ignored."""
     by_dir = {}
     for path, names in cr.run_folders(root):
         d, n = os.path.split(path)
         by_dir.setdefault(d, []).append((n, frozenset(names)))
     tasks = [(d, names, root, (window,), cache) for d, names in by_dir.items()]
+    if jobs is None:
+        jobs = default_jobs(sum(len(names) for names in by_dir.values()))
     order = sorted(range(len(tasks)), key=lambda i: -len(tasks[i][1]))   # big first
     if jobs > 1 and len(tasks) > 1:
         with get_context("fork").Pool(min(jobs, len(tasks))) as pool:

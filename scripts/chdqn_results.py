@@ -124,18 +124,22 @@ def _plain_rows(body, fields):
     return bool(np.all(np.diff(commas, prepend=0) == fields - 1))
 
 
-def parse_csv(text, name):
+def parse_csv(text, name, columns=None):
     """CSV text (chdqn's: numbers, no quoting) -> ({column: np.array}, problem).
 
     Empty cells are NaN. problem is None for a well-formed file, else why it is not: empty,
     header only, cut mid-row (no newline after the last row, or a short row), or a cell that is
-    not a number."""
+    not a number. `columns`: the columns the caller reads; when every row has the header's
+    field count and holds nothing but digits, signs, points, exponents and commas, only those
+    are converted (3x faster for chdqn's curves) and a malformed number elsewhere, such as
+    "1.2.3", goes unnoticed; any other byte makes every cell checked, as without `columns`."""
     if text == "":
         return {}, f"{name} is empty"
     if not text.endswith("\n"):
         return {}, f"{name} ends mid-row (no newline after its last line)"
     header, _, body = text.partition("\n")
     header = header.rstrip("\r").split(",")
+    use = None
     if not _plain_rows(body, len(header)):
         lines = body.splitlines()
         if not lines:
@@ -143,12 +147,15 @@ def parse_csv(text, name):
         for i, line in enumerate(lines, start=2):
             if line.count(",") != len(header) - 1:
                 return {}, f"{name} line {i} has {line.count(',') + 1} fields, the header {len(header)}"
+    elif columns is not None:
+        use = [i for i, h in enumerate(header) if h in columns] or None
     try:
         values = np.loadtxt(io.StringIO(_fill_empty_cells(body)), delimiter=",",
-                            ndmin=2, dtype=float)
+                            ndmin=2, dtype=float, usecols=use)
     except ValueError as e:
         return {}, f"{name}: {e}"
-    return {h: values[:, i] for i, h in enumerate(header)}, None
+    names = header if use is None else [header[i] for i in use]
+    return {h: values[:, i] for i, h in enumerate(names)}, None
 
 
 @dataclass
@@ -205,21 +212,24 @@ def read_run_files(path, names=None):
     return out
 
 
-def check_files(run, files=None):
+def check_files(run, files=None, columns=None):
     """Why the run's curve.csv / eval.csv cannot be trusted, or "" if they can.
 
     Only runs with a summary.json are read and checked (the others are not counted anyway):
     the curve must have one row per episode, episodes 1..N in order, N = summary.json's
     `episodes`; eval.csv must be well formed, end no later than the run, and have rows if
     summary.json reports a final evaluation. Fills run.curve and run.evals. `files`: the
-    folder's `read_run_files` (read here if not given)."""
+    folder's `read_run_files` (read here if not given); `columns`: {file name: the columns
+    the caller reads} (parse_csv; default every column)."""
     if not run.summary:
         return ""
     files = read_run_files(run.path) if files is None else files
     episodes = run.summary.get("episodes")
     if files["curve.csv"] is None:
         return "no curve.csv"
-    run.curve, problem = parse_csv(files["curve.csv"].decode("utf-8"), "curve.csv")
+    columns = columns or {}
+    run.curve, problem = parse_csv(files["curve.csv"].decode("utf-8"), "curve.csv",
+                                   columns.get("curve.csv"))
     if problem:
         return problem
     ep = run.curve.get("episode")
@@ -236,7 +246,7 @@ def check_files(run, files=None):
         if run.summary.get("final_eval") is not None:
             return "summary.json has a final evaluation, eval.csv has no rows"
         return ""
-    run.evals, problem = parse_csv(text, "eval.csv")
+    run.evals, problem = parse_csv(text, "eval.csv", columns.get("eval.csv"))
     if problem:
         return problem
     last = run.evals.get("episode", np.array([math.nan]))[-1]
@@ -245,8 +255,9 @@ def check_files(run, files=None):
     return ""
 
 
-def load_run(path, env=None, model=None, seed=None, files=None):
-    """The Run of one folder; `files`: its `read_run_files`, if already read."""
+def load_run(path, env=None, model=None, seed=None, files=None, columns=None):
+    """The Run of one folder; `files`: its `read_run_files`, if already read; `columns`: as
+    check_files."""
     run = Run(path=path, env=env or "", model=model or "", seed=-1 if seed is None else seed,
               status="missing")
     files = read_run_files(path) if files is None else files
@@ -263,7 +274,7 @@ def load_run(path, env=None, model=None, seed=None, files=None):
         except ValueError as e:
             run.summary = {}
             run.excluded = f"summary.json unreadable ({e.__class__.__name__})"
-    run.excluded = run.excluded or check_files(run, files)
+    run.excluded = run.excluded or check_files(run, files, columns)
     return run
 
 

@@ -28,7 +28,7 @@ Runs that are missing, unfinished, diverged or whose files disagree with their s
 consistent runs and say how many.
 
 At scale (docs/performance.md, "Report at scale"): the run folders are read once, in parallel
-(--jobs, default: the cores), into per-run records and per-cell curve bands that are cached in
+(--jobs, default: the cores from 500 runs on), into per-run records and per-cell curve bands that are cached in
 each cell's .cell_cache.json and reused while the cell's files are byte-identical
 (scripts/cells.py); the bootstrap intervals and the power table are cached in
 <sweep>/.stats_cache.json under a hash of their inputs and computed in parallel on a miss
@@ -763,10 +763,6 @@ class Timings:
         return "; ".join(f"{p} {w:.1f} s ({c:.1f} s CPU)" for p, w, c in self.phases)
 
 
-def default_jobs():
-    return max(1, min(os.cpu_count() or 1, 8))
-
-
 def load_input(root, window, jobs, cache, from_aggregates):
     if from_aggregates:
         import aggregate
@@ -775,10 +771,11 @@ def load_input(root, window, jobs, cache, from_aggregates):
                       warn=lambda msg: print(f"report.py: {msg}", file=sys.stderr))
 
 
-def make_report(root, out_dir=None, window=20, paper_path=None, power_sims=20_000, jobs=1,
+def make_report(root, out_dir=None, window=20, paper_path=None, power_sims=20_000, jobs=None,
                 cache=True, from_aggregates=False, timings=None):
     """Writes the report of the sweep `root` to out_dir (default <root>/report); returns
-    out_dir. jobs: processes for reading run folders and for the statistics' cache misses;
+    out_dir. jobs: processes for reading run folders and for the statistics' cache misses
+    (None: cells.default_jobs);
     cache: use and update <cell>/.cell_cache.json and <root>/.stats_cache.json;
     from_aggregates: read <root>/aggregate/ (scripts/aggregate.py) instead of the run folders;
     timings: a Timings to mark the phases in."""
@@ -804,18 +801,21 @@ def make_report(root, out_dir=None, window=20, paper_path=None, power_sims=20_00
     memo = os.path.join(root, ".stats_cache.json") if cache else None
     if memo:
         stats.load_memo(memo)
-    # A first pass records the bootstraps and the power table that are not cached; they are
-    # computed in parallel, then a second pass finds every one of them (with nothing to
-    # compute, the first pass was the real one).
-    pool = get_context("fork").Pool(jobs) if jobs > 1 else None
-    try:
-        with stats.deferred(pool) as first:
-            result = statistics(groups, scores, families, paper, power_sims)
-    finally:
-        if pool is not None:
+    # In parallel, a first pass records the bootstraps and the power table that are not
+    # cached; they are computed by `jobs` processes, then a second pass finds every one of them
+    # (with nothing to compute, the first pass was the real one). Alone, one pass.
+    jobs = cells.default_jobs(len(runs)) if jobs is None else jobs
+    if jobs > 1:
+        pool = get_context("fork").Pool(jobs)
+        try:
+            with stats.deferred(pool) as first:
+                result = statistics(groups, scores, families, paper, power_sims)
+        finally:
             pool.close()
             pool.join()
-    if first.misses:
+        if first.misses:
+            result = statistics(groups, scores, families, paper, power_sims)
+    else:
         result = statistics(groups, scores, families, paper, power_sims)
     st, pairs, judged, power_data = result
     timings.mark("statistics")
@@ -881,8 +881,9 @@ def main():
     ap.add_argument("--window", type=int, default=20, help="moving-average window (episodes)")
     ap.add_argument("--paper", default=os.path.join(os.path.dirname(os.path.abspath(__file__)), "..",
                                                     "experiments", "paper_results.yaml"))
-    ap.add_argument("--jobs", type=int, default=default_jobs(),
-                    help="processes (default: the cores, at most 8)")
+    ap.add_argument("--jobs", type=int, default=None,
+                    help=f"processes (default: the cores, at most 8, from {cells.PARALLEL_MIN_RUNS} "
+                         f"runs on; 1 below)")
     ap.add_argument("--no-cache", action="store_true",
                     help="neither read nor write .cell_cache.json / .stats_cache.json")
     ap.add_argument("--from-aggregates", action="store_true",
@@ -890,7 +891,8 @@ def main():
     ap.add_argument("--timings", action="store_true", help="print where the time went")
     a = ap.parse_args()
     timings = Timings()
-    out = make_report(a.root, a.out, a.window, a.paper, jobs=max(1, a.jobs), cache=not a.no_cache,
+    out = make_report(a.root, a.out, a.window, a.paper,
+                      jobs=None if a.jobs is None else max(1, a.jobs), cache=not a.no_cache,
                       from_aggregates=a.from_aggregates, timings=timings)
     if a.timings:
         print(f"report.py: {timings.text()}")

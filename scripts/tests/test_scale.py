@@ -40,8 +40,8 @@ def tree(path):
 
 
 def as_text(records):
-    """Records comparable with ==, NaN included."""
-    return [repr(vars(r)) for r in records]
+    """Records comparable with ==, NaN included (and dicts in any key order)."""
+    return [json.dumps(vars(r), sort_keys=True) for r in records]
 
 
 def same_reports(a, b):
@@ -98,6 +98,28 @@ def test_generator_is_deterministic_and_loads_cleanly(tmp_path):
     d = str(tmp_path / "d" / "s")
     synth_runs.generate(d, seeds=4, envs=ENVS, models=MODELS[:2], base_seed=2)
     assert tree(d) != ta
+
+
+def test_records_are_the_metrics_of_fully_parsed_runs(synth):
+    """cells reads only the curve columns it needs (chdqn_results.parse_csv `columns`): the
+    records must be those of runs parsed in full."""
+    sweep = cells.load(synth, cache=False)
+    full = [cells.record_of(r, synth) for r in cr.load_sweep(synth)]
+    assert as_text(sweep.records) == as_text(full)
+    # what `columns` gives up: a malformed number in a column nobody reads
+    path = os.path.join(synth, "acrobot", "cheb4", "seed0", "curve.csv")
+    lines = open(path).read().splitlines(keepends=True)
+    fields = lines[7].split(",")
+    fields[5] = "0.5.5"                               # epsilon
+    lines[7] = ",".join(fields)
+    text = "".join(lines)
+    assert cr.parse_csv(text, "curve.csv")[1].startswith("curve.csv: could not convert")
+    values, problem = cr.parse_csv(text, "curve.csv", ("episode", "return"))
+    assert problem is None and sorted(values) == ["episode", "return"]
+    fields[5] = "abc"                                 # not number characters: checked in full
+    lines[7] = ",".join(fields)
+    assert cr.parse_csv("".join(lines), "curve.csv", ("episode", "return"))[1].startswith(
+        "curve.csv: could not convert")
 
 
 def test_cache_is_reused_while_the_files_are_the_same(synth, tmp_path):
