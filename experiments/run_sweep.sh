@@ -3,21 +3,30 @@
 # (`chdqn sweep plan`), run the jobs in parallel with progress and an ETA, then make the
 # figures and tables (scripts/report.py).
 #
-#   experiments/run_sweep.sh [SWEEP.yaml] [--jobs N] [--seeds K] [--envs a,b] [--models a,b]
-#                            [--quick] [--out DIR] [--pack N] [--no-report]
+#   experiments/run_sweep.sh [SWEEP.yaml] [--jobs N] [--seeds K|LIST] [--envs a,b] [--models a,b]
+#                            [--quick] [--out DIR] [--pack N] [--mem-per-job SIZE] [--no-report]
 #                            [--backend local|slurm] [slurm options, see docs/slurm.md]
 #
-# SWEEP.yaml defaults to experiments/sweeps/paper.yaml. Each job is one `chdqn train` process
-# training the seeds of one (env, model) cell as a population (--pack N: at most N seeds per
-# job). Resumable: rerunning skips completed runs and resumes interrupted ones from their
-# checkpoints. A failed job is reported with its log and the others go on; the exit status is
-# non-zero if any job failed. Output: <out>/<sweep>/<env>/<model>/seed<k>/ and
-# <out>/<sweep>/report/.
+# SWEEP.yaml defaults to experiments/sweeps/paper.yaml; relative paths (the sweep, --out) are
+# relative to the directory you run this from. Each job is one `chdqn train` process training
+# the seeds of one (env, model) cell as a population - split to fit the memory a job may use
+# (this machine's memory / --jobs, or --mem-per-job) and --pack - started longest first.
+# Resumable: rerunning skips completed runs and resumes interrupted ones from their checkpoints.
+# One runner per sweep folder: a second one is refused (exit 2) while the first runs.
+# Exit status: 0 every job completed; 1 a job failed (named, with its log; the others go on)
+# or the report failed; 2 bad input (nothing written); 3 a job was interrupted (rerun to resume).
+# Output: <out>/<sweep>/<env>/<model>/seed<k>/, <out>/<sweep>/plan.tsv, <out>/<sweep>/report/.
 set -uo pipefail
 # The whole script is one function, read completely before it runs, so editing this file
 # while a sweep is running cannot change what the running sweep does.
 main() {
+caller=$(pwd)
 cd "$(dirname "$0")/.."
+die() { echo "run_sweep.sh: $*" >&2; exit 2; }
+value() {  # value OPTION ARGS...: the option's value, or a clear error
+  [ $# -ge 2 ] && [ -n "$2" ] && [ "${2#--}" = "$2" ] || die "$1 needs a value (see --help)"
+}
+from_caller() { case "$1" in /*) printf '%s' "$1" ;; *) printf '%s/%s' "$caller" "$1" ;; esac; }
 
 sweep=experiments/sweeps/paper.yaml
 jobs=$(nproc 2>/dev/null || echo 2)
@@ -26,25 +35,31 @@ backend=local
 report=1
 plan_args=()
 slurm_args=()
+mem_given=0
 while [ $# -gt 0 ]; do
   case "$1" in
-    --jobs) jobs="$2"; shift ;;
-    --seeds|--envs|--models|--pack) plan_args+=("$1" "$2"); shift ;;
+    --jobs) value "$@"; jobs="$2"; shift ;;
+    --seeds|--envs|--models|--pack) value "$@"; plan_args+=("$1" "$2"); shift ;;
+    --mem-per-job) value "$@"; plan_args+=("$1" "$2"); mem_given=1; shift ;;
     --quick) plan_args+=("--quick") ;;
-    --out) out="$2"; shift ;;
-    --backend) backend="$2"; shift ;;
+    --out) value "$@"; out=$(from_caller "$2"); shift ;;
+    --backend) value "$@"; backend="$2"; shift ;;
     --no-report) report=0 ;;
-    --partition|--time|--cpus-per-task|--mem|--array-parallel|--sbatch-arg|--grace)
-      slurm_args+=("$1" "$2"); shift ;;
+    --partition|--time|--cpus-per-task|--mem|--array-parallel|--sbatch-arg|--grace|--max-array-size)
+      value "$@"; slurm_args+=("$1" "$2"); shift ;;
     --no-wait|--dry-run) slurm_args+=("$1") ;;
-    -h|--help) sed -n '2,16p' "$0"; exit 0 ;;
-    -*) echo "run_sweep.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
-    *) sweep="$1" ;;
+    -h|--help) sed -n '2,19p' "$0"; exit 0 ;;
+    -*) die "unknown option '$1' (see --help)" ;;
+    *) sweep=$(from_caller "$1") ;;
   esac
   shift
 done
-[ -f "$sweep" ] || { echo "run_sweep.sh: no such sweep file: $sweep" >&2; exit 2; }
-case "$jobs" in ''|*[!0-9]*|0) echo "run_sweep.sh: --jobs needs a positive integer" >&2; exit 2 ;; esac
+[ -f "$sweep" ] || die "no such sweep file: $sweep"
+case "$jobs" in ''|*[!0-9]*|0) die "--jobs needs a positive integer (got '$jobs')" ;; esac
+case "$backend" in local|slurm) ;; *) die "unknown backend '$backend' (local or slurm)" ;; esac
+if [ "$backend" = local ] && [ ${#slurm_args[@]} -gt 0 ]; then
+  die "${slurm_args[0]} is an option of --backend slurm"
+fi
 
 # 1. Dependencies and build (no-op when up to date).
 # CHDQN_BIN=/path/to/chdqn runs a fixed binary instead (e.g. a copy, so rebuilding build/
@@ -52,100 +67,130 @@ case "$jobs" in ''|*[!0-9]*|0) echo "run_sweep.sh: --jobs needs a positive integ
 scripts/setup.sh >/dev/null || { echo "run_sweep.sh: setup/build failed (run scripts/setup.sh)" >&2; exit 1; }
 chdqn=${CHDQN_BIN:-build/chdqn}
 
-# 2. Plan: one line per job (chdqn sweep plan documents the columns).
-plan=$("$chdqn" sweep plan "$sweep" --out "$out" --write "${plan_args[@]}") || exit 2
-root=$(printf '%s\n' "$plan" | awk 'NR == 1 {print $4}')   # "# sweep NAME ROOT"
+# 2. Plan: checked completely before anything is written.
+if [ "$backend" = slurm ]; then
+  [ "$mem_given" = 1 ] || plan_args+=(--mem-per-job "$(scripts/slurm_sweep.sh --task-memory "${slurm_args[@]}")")
+elif [ "$mem_given" = 0 ]; then
+  plan_args+=(--slots "$jobs")
+fi
+plan=$("$chdqn" sweep plan "$sweep" --out "$out" "${plan_args[@]}") || exit 2
+root=$(printf '%s\n' "$plan" | sed -n '1s/^# sweep [^ ]* //p')
+mkdir -p "$root" || die "cannot create $root"
+# One runner per sweep folder, for its whole life (and its jobs'): flock is released by the
+# kernel on any exit. On NFS, Linux implements flock with fcntl locks (docs/slurm.md).
+exec 9>>"$root/.lock"
+if ! flock -n 9; then
+  die "$root is being run by another run_sweep.sh ($(cat "$root/.lock" 2>/dev/null | sed 's/^/pid /' || echo 'pid unknown')); wait for it or stop it"
+fi
+printf '%s\n' "$$" > "$root/.lock"
+"$chdqn" sweep plan "$sweep" --out "$out" --write "${plan_args[@]}" > "$root/plan.tsv.tmp" \
+  && mv "$root/plan.tsv.tmp" "$root/plan.tsv" || { echo "run_sweep.sh: planning failed" >&2; exit 1; }
 mkdir -p "$root/logs"
-printf '%s\n' "$plan" > "$root/plan.tsv"
-plan=$(printf '%s\n' "$plan" | tail -n +2)                  # header + one line per job
 
 if [ "$backend" = slurm ]; then
   exec scripts/slurm_sweep.sh --plan "$root/plan.tsv" --root "$root" --report "$report" "${slurm_args[@]}"
-elif [ "$backend" != local ]; then
-  echo "run_sweep.sh: unknown backend '$backend' (local or slurm)" >&2; exit 2
 fi
 
-# 3. Run the jobs that are not done, longest first, at most $jobs at a time.
-mapfile -t todo < <(printf '%s\n' "$plan" | awk -F'\t' 'NR > 1 && $2 != "done"' | sort -t$'\t' -k6,6nr)
-total=$(printf '%s\n' "$plan" | awk 'NR > 1' | wc -l)
+# Columns of plan.tsv by name (chdqn sweep plan documents them): prints the named columns of
+# every job line, tab separated.
+columns() {
+  awk -F'\t' -v want="$1" 'BEGIN { n = split(want, names, ",") }
+    /^#/ { next }
+    !header { for (i = 1; i <= NF; i++) col[$i] = i; header = 1
+              for (j = 1; j <= n; j++) if (!(names[j] in col)) { print "no column " names[j] > "/dev/stderr"; exit 2 }
+              next }
+    { line = ""; for (j = 1; j <= n; j++) line = line (j > 1 ? "\t" : "") $(col[names[j]]); print line }' "$2"
+}
+
+# 3. Run the jobs that are not done, in plan order (longest first), at most $jobs at a time.
+mapfile -t todo < <(columns job,status,seeds,config "$root/plan.tsv" | awk -F'\t' '$2 != "done"')
+total=$(columns job "$root/plan.tsv" | wc -l)
 already=$((total - ${#todo[@]}))
 echo "sweep $(basename "$root"): $total jobs, $already already done, ${#todo[@]} to run, $jobs at a time -> $root"
 
-declare -A pid_job=()   # pid -> job line
+declare -A pid_job=()   # pid -> job id
 failed=()
+interrupted=()
 done_count=$already
 start=$(date +%s)
+stopping=0
+log_of() { printf '%s/logs/%s.log' "$root" "$(printf '%s' "$1" | tr '/#' '__')"; }
 
-job_field() { printf '%s' "$1" | cut -f"$2"; }
-log_of() { printf '%s/logs/%s.log' "$root" "$(job_field "$1" 1 | tr '/#' '__')"; }
-
-# Progress line; the ETA (scripts/sweep_eta.awk) follows each unfinished run's own pace and
-# recent episode length, and the number of parallel slots.
 show_progress() {
-  local now elapsed eta
+  local now elapsed
   now=$(date +%s); elapsed=$((now - start))
-  eta=$(printf '%s\n' "${todo[@]}" | awk -F'\t' -v slots="$jobs" -v human=1 -f scripts/sweep_eta.awk)
-  printf '[%s] jobs: %d done, %d running, %d failed, %d total | elapsed %dm%02ds | ETA %s\n' \
-    "$(date +%H:%M:%S)" "$done_count" "${#pid_job[@]}" "${#failed[@]}" "$total" \
-    $((elapsed / 60)) $((elapsed % 60)) "$eta"
+  printf '[%s] jobs: %d done, %d running, %d failed, %d interrupted, %d total | elapsed %dm%02ds | ETA %s\n' \
+    "$(date +%H:%M:%S)" "$done_count" "${#pid_job[@]}" "${#failed[@]}" "${#interrupted[@]}" "$total" \
+    $((elapsed / 60)) $((elapsed % 60)) "$("$chdqn" sweep eta "$root/plan.tsv" --slots "$jobs" 2>/dev/null || echo '?')"
 }
 
 reap() {  # collect finished jobs
-  local pid rc line
+  local pid rc job
   for pid in "${!pid_job[@]}"; do
     if ! kill -0 "$pid" 2>/dev/null; then
       wait "$pid"; rc=$?
-      line=${pid_job[$pid]}
+      job=${pid_job[$pid]}
       unset "pid_job[$pid]"
-      if [ "$rc" -eq 0 ]; then
-        done_count=$((done_count + 1))
-      elif [ "$rc" -eq 3 ]; then
-        echo "job $(job_field "$line" 1) interrupted (resume by rerunning this command)"
-      else
-        failed+=("$(job_field "$line" 1) (exit $rc, log $(log_of "$line"))")
-        echo "job $(job_field "$line" 1) FAILED with exit $rc: see $(log_of "$line")"
-      fi
+      case "$rc" in
+        0) done_count=$((done_count + 1)) ;;
+        3) interrupted+=("$job (log $(log_of "$job"))")
+           echo "job $job interrupted (resume by rerunning this command)" ;;
+        *) failed+=("$job (exit $rc, log $(log_of "$job"))")
+           echo "job $job FAILED with exit $rc: see $(log_of "$job")" ;;
+      esac
     fi
   done
 }
 
-stop_all() {
+stop_all() {  # SIGINT/SIGTERM: the jobs checkpoint and stop; no new job starts
+  stopping=1
   echo "run_sweep.sh: stopping; running jobs checkpoint and can be resumed by rerunning"
   for pid in "${!pid_job[@]}"; do kill -TERM "$pid" 2>/dev/null; done
-  wait
-  exit 130
 }
 trap stop_all INT TERM
 
-last_report=0
+last_progress=0
 for line in "${todo[@]}"; do
-  while [ "${#pid_job[@]}" -ge "$jobs" ]; do
+  IFS=$'\t' read -r job _ seeds config <<< "$line"
+  while [ "${#pid_job[@]}" -ge "$jobs" ] && [ "$stopping" = 0 ]; do
     sleep 1; reap
     now=$(date +%s)
-    if [ $((now - last_report)) -ge 15 ]; then show_progress; last_report=$now; fi
+    if [ $((now - last_progress)) -ge 15 ]; then show_progress; last_progress=$now; fi
   done
-  "$chdqn" train --config "$(job_field "$line" 7)" --seeds "$(job_field "$line" 5)" --resume --quiet \
-    > "$(log_of "$line")" 2>&1 &
-  pid_job[$!]=$line
+  [ "$stopping" = 1 ] && break
+  "$chdqn" train --config "$config" --seeds "$seeds" --resume --quiet > "$(log_of "$job")" 2>&1 &
+  pid_job[$!]=$job
 done
 while [ "${#pid_job[@]}" -gt 0 ]; do
   sleep 1; reap
   now=$(date +%s)
-  if [ $((now - last_report)) -ge 15 ]; then show_progress; last_report=$now; fi
+  if [ $((now - last_progress)) -ge 15 ]; then show_progress; last_progress=$now; fi
 done
+trap - INT TERM
+"$chdqn" sweep status "$root/plan.tsv" --update || echo "run_sweep.sh: cannot refresh $root/plan.tsv" >&2
 show_progress
 elapsed=$(( $(date +%s) - start ))
-echo "sweep $(basename "$root"): finished in $((elapsed / 60))m$((elapsed % 60))s"
+not_run=$(( ${#todo[@]} - done_count + already - ${#failed[@]} - ${#interrupted[@]} ))
+summary="sweep $(basename "$root"): $((done_count - already)) of ${#todo[@]} job(s) completed in $((elapsed / 60))m$((elapsed % 60))s"
+[ ${#failed[@]} -gt 0 ] && summary="$summary, ${#failed[@]} failed"
+[ ${#interrupted[@]} -gt 0 ] && summary="$summary, ${#interrupted[@]} interrupted"
+[ "$not_run" -gt 0 ] && summary="$summary, $not_run not started"
+echo "$summary"
 
-# 4. Figures and tables.
+# 4. Figures and tables (also for a partial sweep: the report lists what is missing).
 status=0
-if [ "$report" = 1 ]; then
+if [ "$report" = 1 ] && [ "$stopping" = 0 ]; then
   /usr/bin/python3 scripts/report.py "$root" || { echo "run_sweep.sh: report failed" >&2; status=1; }
 fi
 if [ ${#failed[@]} -gt 0 ]; then
   echo "run_sweep.sh: ${#failed[@]} job(s) failed:"
   printf '  %s\n' "${failed[@]}"
   exit 1
+fi
+if [ ${#interrupted[@]} -gt 0 ] || [ "$stopping" = 1 ]; then
+  echo "run_sweep.sh: interrupted; rerun the same command to resume:"
+  printf '  %s\n' "${interrupted[@]}"
+  exit 3
 fi
 exit $status
 }

@@ -56,7 +56,8 @@ target_precompile_headers(chdqn_core PRIVATE <torch/torch.h>)
 add_library(chdqn_config STATIC
   config/yaml_tree.cpp
   config/yaml_config.cpp
-  config/sweep.cpp)
+  config/sweep.cpp
+  config/sweep_progress.cpp)
 target_include_directories(chdqn_config PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(chdqn_config PUBLIC chdqn_core yaml-cpp fmt::fmt
                                    PRIVATE nlohmann_json::nlohmann_json chdqn_options)

@@ -31,7 +31,7 @@ target_compile_definitions(chdqn_core_tests PRIVATE
 add_dependencies(chdqn_core_tests chdqn)
 
 chdqn_test_group(chdqn_core_tests nets "[nets]")
-target_sources(chdqn_core_tests PRIVATE test_config.cpp test_dqn.cpp test_resume.cpp)
+target_sources(chdqn_core_tests PRIVATE test_config.cpp test_dqn.cpp test_resume.cpp test_sweep.cpp)
 target_link_libraries(chdqn_core_tests PRIVATE chdqn_config)
 target_compile_definitions(chdqn_core_tests PRIVATE CHDQN_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
@@ -44,6 +44,7 @@ add_test(NAME scripts COMMAND /usr/bin/python3 -m pytest -q ${CMAKE_SOURCE_DIR}/
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 add_test(NAME sweep.tiny COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sweep_test.sh tiny)
 add_test(NAME sweep.quick COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sweep_test.sh quick)
-set_tests_properties(sweep.tiny sweep.quick PROPERTIES RESOURCE_LOCK sweep TIMEOUT 600)
+add_test(NAME sweep.runner COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sweep_runner_test.sh)
+set_tests_properties(sweep.tiny sweep.quick sweep.runner PROPERTIES RESOURCE_LOCK sweep TIMEOUT 600)
 add_test(NAME slurm COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm_test.sh)
 set_tests_properties(slurm PROPERTIES RESOURCE_LOCK sweep TIMEOUT 900 SKIP_RETURN_CODE 77)

@@ -1,18 +1,36 @@
-// chdqn sweep plan SWEEP.yaml [--out DIR] [--seeds K] [--envs a,b] [--models a,b] [--quick]
-//                             [--pack N] [--write] [--format tsv|text]
+// chdqn sweep plan SWEEP.yaml [--out DIR] [--seeds K|LIST] [--envs a,b] [--models a,b] [--quick]
+//                             [--pack N] [--mem-per-job SIZE | --slots N] [--write]
+//                             [--format tsv|text]
+// chdqn sweep status PLAN.tsv [--update]
+// chdqn sweep eta PLAN.tsv [--slots N] [--seconds]
 //
-// Expands a sweep into jobs (one population of seeds per env x model x grid point) and prints
-// them; with --write also writes each job's resolved config. experiments/run_sweep.sh runs
-// the jobs; this command only plans. TSV: a line "# sweep NAME ROOT", a header, then one job
-// per line with the columns
-//   job  status  env  model  seeds  est_steps  config  run_dirs  budget_episodes
-// status: done (every run completed or diverged), partial (some progress), pending.
+// `plan` expands a sweep into jobs (one population of seeds per env x model x grid point,
+// split to fit the memory a job may use and --pack), longest first, and prints them; with
+// --write also writes each job's resolved config. It writes nothing else: the runner saves
+// its output as plan.tsv. TSV: a line "# sweep NAME ROOT", a header, then one job per line
+// with the columns (read them by name)
+//   job           <env>/<model>[/<grid point>][#<part>]
+//   status        done (every run completed or diverged) | partial | pending
+//   env, model    labels
+//   seeds         the population's seeds, comma separated
+//   est_steps     upper bound of env steps per run
+//   config        the job's resolved config (job.yaml)
+//   run_dirs      the runs' folders, comma separated, in seed order
+//   run_statuses  their statuses (dqn/run_status.h), in the same order
+//   budget_episodes  the episode budget (0: a step budget only)
+//   est_memory    bytes the population needs (dqn/resources.h)
+//   est_seconds   rough population wall time on one core (ordering; the first ETA)
+// `status` recomputes the status columns of a plan from its run folders (--update: in place).
+// `eta` prints the remaining wall time of a plan's unfinished jobs with N in parallel.
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
 #include "cli/commands.h"
 #include "config/sweep.h"
+#include "config/sweep_progress.h"
 #include "core/errors.h"
+#include "core/files.h"
+#include "dqn/resources.h"
 
 namespace chdqn::cli {
 namespace {
@@ -22,9 +40,13 @@ struct SweepArgs {
   SweepOptions options;
   std::string envs;
   std::string models;
-  int seeds = 0;
+  std::string seeds;
+  std::string mem_per_job;
+  int slots = 0;
   bool write = false;
   std::string format = "tsv";
+  bool update = false;
+  bool seconds = false;
 };
 
 std::vector<std::string> split(const std::string& s) {
@@ -41,12 +63,40 @@ std::vector<std::string> split(const std::string& s) {
   return out;
 }
 
+// "4G", "4000M" (Slurm's units: K, M, G, T; a plain number is MB, as in sbatch --mem), "123B".
+int64_t parse_size(const std::string& text) {
+  std::size_t used = 0;
+  double v = 0;
+  try {
+    v = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  const std::string unit = text.substr(used);
+  const double scale = unit.empty() || unit == "M" || unit == "MB"   ? 1024.0 * 1024
+                       : unit == "G" || unit == "GB"                 ? 1024.0 * 1024 * 1024
+                       : unit == "T" || unit == "TB"                 ? 1024.0 * 1024 * 1024 * 1024
+                       : unit == "K" || unit == "KB"                 ? 1024.0
+                       : unit == "B"                                 ? 1.0
+                                                                     : -1.0;
+  if (used == 0 || scale < 0 || !(v > 0)) {
+    throw ConfigError("--mem-per-job",
+                      fmt::format("'{}' is not a size like 4G, 4000M or 512 (MB)", text));
+  }
+  return static_cast<int64_t>(v * scale);
+}
+
 int run_plan(SweepArgs a) {
   SweepPlan plan;
   try {
     a.options.envs = split(a.envs);
     a.options.models = split(a.models);
-    if (a.seeds > 0) a.options.seeds = a.seeds;
+    if (!a.seeds.empty()) a.options.seeds = parse_seeds(a.seeds, "--seeds", true);
+    if (!a.mem_per_job.empty()) {
+      a.options.memory_per_job = parse_size(a.mem_per_job);
+    } else if (a.slots > 0) {  // this machine's memory, shared by `slots` jobs at a time
+      if (const auto avail = available_memory()) a.options.memory_per_job = *avail / a.slots;
+    }
     plan = expand_sweep(a.file, a.options);
     if (a.write) write_job_configs(plan);
   } catch (const ConfigError& e) {
@@ -54,26 +104,59 @@ int run_plan(SweepArgs a) {
     return kExitBadInput;
   }
   if (a.format == "tsv") {
-    fmt::print("# sweep {} {}\n", plan.name, plan.root);
-    fmt::print("job\tstatus\tenv\tmodel\tseeds\test_steps\tconfig\trun_dirs\tbudget_episodes\n");
+    PlanTable t{.name = plan.name, .root = plan.root, .header = plan_columns()};
+    for (const auto& job : plan.jobs) {
+      std::vector<uint64_t> seeds;
+      std::vector<std::string> dirs, statuses;
+      for (const auto& r : job.runs) {
+        seeds.push_back(r.config.seed);
+        dirs.push_back(r.run_dir);
+        statuses.push_back(to_string(r.status));
+      }
+      t.rows.push_back({job.id, job.status(), job.env, job.model,
+                        fmt::format("{}", fmt::join(seeds, ",")), std::to_string(job.est_steps),
+                        job.config_path, fmt::format("{}", fmt::join(dirs, ",")),
+                        fmt::format("{}", fmt::join(statuses, ",")),
+                        std::to_string(job.budget_episodes), std::to_string(job.est_memory),
+                        fmt::format("{:.1f}", job.est_seconds)});
+    }
+    fmt::print("{}", format_plan(t));
   } else {
     fmt::print("sweep {}: {} jobs -> {}\n", plan.name, plan.jobs.size(), plan.root);
+    for (const auto& job : plan.jobs) {
+      std::vector<uint64_t> seeds;
+      for (const auto& r : job.runs) seeds.push_back(r.config.seed);
+      fmt::print("  {:<32} {:<8} seeds {:<12} <= {} steps/run, ~{}, {}\n", job.id, job.status(),
+                 abbreviate_seeds(seeds), job.est_steps, format_bytes(job.est_memory),
+                 format_eta(job.est_seconds).substr(1));
+    }
   }
-  for (const auto& job : plan.jobs) {
-    std::vector<uint64_t> seeds;
-    std::vector<std::string> dirs;
-    for (const auto& r : job.runs) {
-      seeds.push_back(r.config.seed);
-      dirs.push_back(r.run_dir);
-    }
-    if (a.format == "tsv") {
-      fmt::print("{}\t{}\t{}\t{}\t{}\t{}\t{}\t{}\t{}\n", job.id, job.status(), job.env, job.model,
-                 fmt::join(seeds, ","), job.est_steps, job.config_path, fmt::join(dirs, ","),
-                 job.budget_episodes);
+  return kExitOk;
+}
+
+int run_status(const SweepArgs& a) {
+  try {
+    PlanTable plan = read_plan(a.file);
+    refresh_statuses(plan);
+    if (a.update) {
+      atomic_write(a.file, format_plan(plan));
     } else {
-      fmt::print("  {:<32} {:<8} seeds {:<12} <= {} steps/run\n", job.id, job.status(),
-                 fmt::format("{}", fmt::join(seeds, ",")), job.est_steps);
+      fmt::print("{}", format_plan(plan));
     }
+  } catch (const ConfigError& e) {
+    fmt::print(stderr, "chdqn sweep status: {}\n", e.what());
+    return kExitBadInput;
+  }
+  return kExitOk;
+}
+
+int run_eta(const SweepArgs& a) {
+  try {
+    const double s = remaining_seconds(read_plan(a.file), std::max(1, a.slots));
+    fmt::print("{}\n", a.seconds ? fmt::format("{:.0f}", s) : format_eta(s));
+  } catch (const ConfigError& e) {
+    fmt::print(stderr, "chdqn sweep eta: {}\n", e.what());
+    return kExitBadInput;
   }
   return kExitOk;
 }
@@ -81,21 +164,39 @@ int run_plan(SweepArgs a) {
 }  // namespace
 
 Command add_sweep_command(CLI::App& app) {
-  auto* cmd = app.add_subcommand("sweep", "Plan a sweep (experiments/run_sweep.sh runs it)");
+  auto* cmd = app.add_subcommand("sweep", "Plan and follow sweeps (experiments/run_sweep.sh runs them)");
   cmd->require_subcommand(1);
-  auto* plan = cmd->add_subcommand("plan", "Expand a sweep file into jobs");
   auto a = std::make_shared<SweepArgs>();
+  auto* plan = cmd->add_subcommand("plan", "Expand a sweep file into jobs");
   plan->add_option("sweep", a->file, "sweep YAML (experiments/sweeps/*.yaml)")->required();
   plan->add_option("--out", a->options.out, "results root (default: results)");
-  plan->add_option("--seeds", a->seeds, "use seeds 0..K-1 instead of the file's");
+  plan->add_option("--seeds", a->seeds, "instead of the file's seeds: a count K (0..K-1) or a list (0-29)");
   plan->add_option("--envs", a->envs, "only these env labels (comma-separated)");
   plan->add_option("--models", a->models, "only these model labels (comma-separated)");
   plan->add_flag("--quick", a->options.quick, "apply the sweep's quick preset (<name>-quick)");
-  plan->add_option("--pack", a->options.pack, "seeds per job (default: all seeds of a cell)");
+  plan->add_option("--pack", a->options.pack, "at most N seeds per job (default: all of a cell's)")
+      ->check(CLI::PositiveNumber);
+  plan->add_option("--mem-per-job", a->mem_per_job,
+                   "memory a job may use (4G, 4000M): populations are split to fit");
+  plan->add_option("--slots", a->slots,
+                   "jobs that run at once on this machine: each may use 1/N of its memory")
+      ->check(CLI::PositiveNumber);
   plan->add_flag("--write", a->write, "write each job's resolved config (job.yaml)");
   plan->add_option("--format", a->format, "tsv (default) or text")
       ->check(CLI::IsMember({"tsv", "text"}));
-  return {cmd, [a]() { return run_plan(*a); }};
+  auto* status = cmd->add_subcommand("status", "Recompute a plan's job and run statuses");
+  status->add_option("plan", a->file, "plan.tsv")->required();
+  status->add_flag("--update", a->update, "rewrite the plan file in place");
+  auto* eta = cmd->add_subcommand("eta", "Remaining wall time of a plan's unfinished jobs");
+  eta->add_option("plan", a->file, "plan.tsv")->required();
+  eta->add_option("--slots", a->slots, "jobs run in parallel (default 1)")
+      ->check(CLI::PositiveNumber);
+  eta->add_flag("--seconds", a->seconds, "print seconds instead of ~1h05m");
+  return {cmd, [a, plan, status]() {
+            if (plan->parsed()) return run_plan(*a);
+            if (status->parsed()) return run_status(*a);
+            return run_eta(*a);
+          }};
 }
 
 }  // namespace chdqn::cli

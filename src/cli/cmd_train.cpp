@@ -8,12 +8,12 @@
 // signal after checkpointing (rerun with --resume); 0 every run completed.
 #include <algorithm>
 #include <cstdio>
-#include <sstream>
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include "cli/commands.h"
+#include "config/sweep.h"
 #include "config/yaml_config.h"
 #include "core/errors.h"
 #include "core/runtime.h"
@@ -22,40 +22,6 @@
 
 namespace chdqn::cli {
 namespace {
-
-// "0,1,2", "0-9", "0-4,10" -> seeds (at most kMaxSeeds).
-constexpr uint64_t kMaxSeeds = 100000;
-std::vector<uint64_t> parse_seeds(const std::string& text) {
-  std::vector<uint64_t> out;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    const auto dash = item.find('-');
-    try {
-      if (dash == std::string::npos) {
-        out.push_back(std::stoull(item));
-      } else {
-        const uint64_t a = std::stoull(item.substr(0, dash));
-        const uint64_t b = std::stoull(item.substr(dash + 1));
-        if (b < a) throw std::invalid_argument("range");
-        if (b - a >= kMaxSeeds) {
-          throw ConfigError("--seeds", fmt::format("'{}' has {} seeds; at most {} per population",
-                                                   text, b - a + 1, kMaxSeeds));
-        }
-        for (uint64_t s = a; s <= b; ++s) out.push_back(s);
-      }
-    } catch (const ConfigError&) {
-      throw;
-    } catch (const std::exception&) {
-      throw ConfigError("--seeds", fmt::format("'{}' is not a seed list like 0,1,2 or 0-9", text));
-    }
-    if (out.size() > kMaxSeeds) {
-      throw ConfigError("--seeds", fmt::format("more than {} seeds in one population", kMaxSeeds));
-    }
-  }
-  if (out.empty()) throw ConfigError("--seeds", "no seeds given");
-  return out;
-}
 
 // The memory check of train(), early: refusing 100,000 seeds must not first build 100,000
 // resolved configs.
@@ -94,7 +60,7 @@ int run_train(const TrainArgs& a) {
     if (!a.out.empty()) sets.push_back("out_dir=" + a.out);
     const RunConfig base = load_run_config(a.config, sets);
     const std::vector<uint64_t> seeds =
-        a.seeds.empty() ? std::vector<uint64_t>{base.seed} : parse_seeds(a.seeds);
+        a.seeds.empty() ? std::vector<uint64_t>{base.seed} : parse_seeds(a.seeds, "--seeds", false);
     if (seeds.size() > 1 && base.run_name.find("{seed}") == std::string::npos) {
       throw ConfigError(
           "run_name",

@@ -15,14 +15,26 @@
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
+namespace {
+
+// The stop request is installed before anything else runs - before the shared libraries'
+// static initialisers (LibTorch's take seconds on a loaded machine), from the executable's
+// .preinit_array - so SIGINT/SIGTERM end a training run with exit 3 (and a checkpoint once
+// it has started), never with the default 130/143. A file-size limit (SIGXFSZ) fails the
+// write, which ends the run as `failed`, instead of killing the process.
+void install_signal_handlers() {
+  chdqn::StopRequest::install();
+  std::signal(SIGXFSZ, SIG_IGN);
+}
+
+}  // namespace
+
+__attribute__((section(".preinit_array"), used)) static void (*preinit_entry)() =  // NOLINT
+    &install_signal_handlers;
+
 int main(int argc, char** argv) {
   using namespace chdqn::cli;
-  // Process-wide settings, once, here at the edge (nothing deeper changes them). The stop
-  // request comes first, before anything can be written: SIGINT/SIGTERM from now on end a
-  // training run with a checkpoint and exit 3.
-  chdqn::StopRequest::install();
-  std::signal(SIGXFSZ,
-              SIG_IGN);  // a file-size limit fails the write (a failed run), not the process
+  // Process-wide settings, once, here at the edge (nothing deeper changes them).
   chdqn::configure_allocator();
   chdqn::install_torch_warning_filter();
   CLI::App app{"chdqn: Chebyshev-DQN (Yazdannik et al.) and its baselines, in C++/LibTorch"};

@@ -14,19 +14,79 @@
 #include "config/yaml_tree.h"
 #include "core/errors.h"
 #include "core/files.h"
+#include "dqn/resources.h"
 #include "envs/registry.h"
 
 namespace chdqn {
 namespace fs = std::filesystem;
 
 std::string SweepJob::status() const {
-  bool all_final = true;
+  bool all_done = true;
   bool any_progress = false;
   for (const auto& r : runs) {
-    all_final = all_final && (r.status == "completed" || r.status == "diverged");
-    any_progress = any_progress || r.status != "pending";
+    all_done = all_done && is_done(r.status);
+    any_progress = any_progress || r.status != RunStatus::kPending;
   }
-  return all_final ? "done" : any_progress ? "partial" : "pending";
+  return all_done ? "done" : any_progress ? "partial" : "pending";
+}
+
+std::vector<uint64_t> parse_seeds(const std::string& text, const std::string& key,
+                                  bool count_allowed) {
+  constexpr uint64_t kMaxSeeds = 100000;
+  const auto bad = [&](const std::string& why) {
+    return ConfigError(key, fmt::format("'{}' {}", text, why));
+  };
+  const auto number = [&](const std::string& t) {
+    if (t.empty() || t.find_first_not_of("0123456789") != std::string::npos || t.size() > 19) {
+      throw bad(count_allowed ? "is not a seed count (K: seeds 0..K-1) or a list like 0,1,2 or 0-9"
+                              : "is not a seed list like 0,1,2 or 0-9");
+    }
+    return std::stoull(t);
+  };
+  std::vector<uint64_t> out;
+  if (count_allowed && !text.empty() && text.find_first_of(",-") == std::string::npos) {
+    const uint64_t k = number(text);
+    if (k < 1) throw bad("must be a count >= 1 (seeds 0..K-1)");
+    if (k > kMaxSeeds) throw bad(fmt::format("is more than {} seeds", kMaxSeeds));
+    for (uint64_t s = 0; s < k; ++s) out.push_back(s);
+    return out;
+  }
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    const auto dash = item.find('-');
+    const uint64_t a = number(item.substr(0, dash));
+    const uint64_t b = dash == std::string::npos ? a : number(item.substr(dash + 1));
+    if (b < a) throw bad(fmt::format("has a range {}-{} that runs backwards", a, b));
+    if (b - a >= kMaxSeeds || out.size() + (b - a + 1) > kMaxSeeds) {
+      throw bad(fmt::format("has more than {} seeds", kMaxSeeds));
+    }
+    for (uint64_t s = a; s <= b; ++s) out.push_back(s);
+  }
+  if (out.empty()) throw bad("has no seeds");
+  std::vector<uint64_t> sorted = out;
+  std::sort(sorted.begin(), sorted.end());
+  if (std::adjacent_find(sorted.begin(), sorted.end()) != sorted.end()) throw bad("repeats a seed");
+  return out;
+}
+
+std::string abbreviate_seeds(const std::vector<uint64_t>& seeds) {
+  std::string out;
+  for (std::size_t i = 0; i < seeds.size();) {
+    std::size_t j = i;
+    while (j + 1 < seeds.size() && seeds[j + 1] == seeds[j] + 1) ++j;
+    if (!out.empty()) out += ',';
+    out += j >= i + 2 ? fmt::format("{}-{}", seeds[i], seeds[j])
+                      : fmt::format("{}", seeds[i]) + (j == i + 1 ? fmt::format(",{}", seeds[j]) : "");
+    i = j + 1;
+  }
+  return out;
+}
+
+double estimate_population_seconds(int64_t est_steps, int64_t members, int64_t parameters) {
+  const double us_per_step =
+      100.0 + 63.0 * static_cast<double>(members) * static_cast<double>(parameters) / 5634.0;
+  return static_cast<double>(est_steps) * us_per_step * 1e-6;
 }
 
 namespace {
@@ -60,22 +120,6 @@ std::vector<Override> read_overrides(const YAML::Node& n, const std::string& whe
     throw ConfigError(where, "expected a mapping of key.path: value", file, line_of(n));
   for (const auto& kv : n) out.push_back({kv.first.as<std::string>(), yaml_text(kv.second)});
   return out;
-}
-
-std::string run_status(const fs::path& dir) {
-  const fs::path summary = dir / "summary.json";
-  if (fs::exists(summary)) {
-    try {
-      const auto status = nlohmann::json::parse(read_file(summary)).value("status", "");
-      if (status == "interrupted") return "partial";
-      if (!status.empty()) return status;
-    } catch (const std::exception&) {
-      return "partial";
-    }
-  }
-  if (fs::exists(dir / "checkpoint.pt") || fs::exists(dir / "checkpoint.prev.pt")) return "partial";
-  if (fs::exists(dir / "curve.csv")) return "partial";
-  return "pending";
 }
 
 }  // namespace
@@ -117,11 +161,7 @@ SweepPlan expand_sweep(const std::string& path, const SweepOptions& opt) {
       throw ConfigError("seeds", "a list of seeds or a count", path, line_of(s));
     }
   }
-  if (opt.seeds) {
-    if (*opt.seeds < 1) throw ConfigError("--seeds", "must be >= 1");
-    seeds.clear();
-    for (int i = 0; i < *opt.seeds; ++i) seeds.push_back(i);
-  }
+  if (opt.seeds) seeds = *opt.seeds;
 
   const YAML::Node envs = need_map("envs");
   const YAML::Node models = need_map("models");
@@ -237,7 +277,23 @@ SweepPlan expand_sweep(const std::string& path, const SweepOptions& opt) {
                 : base.budget.episodes * spec.max_episode_steps;
         const std::string id =
             fmt::format("{}/{}{}", env_label, model_label, variant.empty() ? "" : "/" + variant);
-        const std::size_t pack = opt.pack > 0 ? static_cast<std::size_t>(opt.pack) : seeds.size();
+        // Seeds per population: all of the cell's, at most --pack, and as many as fit the
+        // memory a job may use.
+        std::size_t pack = opt.pack > 0 ? static_cast<std::size_t>(opt.pack) : seeds.size();
+        const MemoryEstimate mem = estimate_memory(base);
+        if (opt.memory_per_job) {
+          const int64_t room = *opt.memory_per_job - mem.process - mem.checkpoint_transient;
+          const int64_t fit = room > 0 ? room / std::max<int64_t>(1, mem.per_member()) : 0;
+          if (fit < 1) {
+            throw ConfigError("", fmt::format("one run of {} needs about {}, more than the {} a job "
+                                              "may use (--mem-per-job / --mem)",
+                                              id, format_bytes(mem.total(1)),
+                                              format_bytes(*opt.memory_per_job)),
+                              path);
+          }
+          pack = std::min(pack, static_cast<std::size_t>(fit));
+        }
+        pack = std::max<std::size_t>(pack, 1);
         for (std::size_t first = 0; first < seeds.size(); first += pack) {
           SweepJob job;
           job.id = seeds.size() > pack ? fmt::format("{}#{}", id, first / pack) : id;
@@ -246,12 +302,15 @@ SweepPlan expand_sweep(const std::string& path, const SweepOptions& opt) {
           job.variant = variant;
           job.est_steps = est;
           job.budget_episodes = base.budget.episodes;
+          const auto members = static_cast<int64_t>(std::min(seeds.size(), first + pack) - first);
+          job.est_memory = mem.total(members);
+          job.est_seconds = estimate_population_seconds(est, members, network_parameters(base));
           job.config_path = (fs::path(plan.root) / id / "job.yaml").string();
           for (std::size_t i = first; i < std::min(seeds.size(), first + pack); ++i) {
             RunConfig c = base;
             c.seed = seeds[i];
             const std::string dir = (fs::path(c.out_dir) / resolved_run_name(c)).string();
-            job.runs.push_back({c, dir, run_status(dir)});
+            job.runs.push_back({c, dir, read_run_status(dir)});
           }
           plan.jobs.push_back(std::move(job));
         }
@@ -259,6 +318,10 @@ SweepPlan expand_sweep(const std::string& path, const SweepOptions& opt) {
     }
   }
   if (plan.jobs.empty()) throw ConfigError("", "the sweep selects no runs", path);
+  // Longest first, so parallel slots finish together (longest-processing-time scheduling).
+  std::stable_sort(plan.jobs.begin(), plan.jobs.end(), [](const SweepJob& a, const SweepJob& b) {
+    return a.est_seconds > b.est_seconds;
+  });
   return plan;
 }
 

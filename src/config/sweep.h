@@ -21,13 +21,14 @@
 #include <vector>
 
 #include "dqn/config.h"
+#include "dqn/run_status.h"
 
 namespace chdqn {
 
 struct SweepRun {
   RunConfig config;     // resolved, with its seed
   std::string run_dir;  // <out>/<name>/<env>/<model>[/<grid>]/seed<k>
-  std::string status;   // completed | diverged | failed | interrupted | partial | pending
+  RunStatus status = RunStatus::kPending;  // read_run_status (dqn/run_status.h)
 };
 
 struct SweepJob {
@@ -39,7 +40,10 @@ struct SweepJob {
   std::string config_path;      // where write_job_configs puts its config
   int64_t est_steps = 0;        // upper bound of env steps per run (for ETA and load balancing)
   int64_t budget_episodes = 0;  // the runs' episode budget (0: a step budget only)
-  // done: every run completed or diverged (nothing left to run); partial: some progress;
+  int64_t est_memory = 0;       // bytes the population needs (dqn/resources.h)
+  double est_seconds = 0;       // rough wall time of the population on one core, from a cost
+                                //   model (ordering and the first ETA; measured paces replace it)
+  // done: every run done (completed or diverged, nothing left to run); partial: some progress;
   // pending: nothing started.
   std::string status() const;
 };
@@ -52,15 +56,31 @@ struct SweepPlan {
 
 struct SweepOptions {
   std::string out = "results";
-  std::optional<int> seeds;         // --seeds K: seeds 0..K-1
+  std::optional<std::vector<uint64_t>> seeds;  // --seeds: instead of the file's seeds
   std::vector<std::string> envs;    // --envs: only these env labels
   std::vector<std::string> models;  // --models: only these model labels
   bool quick = false;               // apply the quick preset; results under <name>-quick
-  int pack = 0;                     // seeds per job (0: all seeds of a cell in one job)
+  int pack = 0;                     // at most this many seeds per job (0: all seeds of a cell)
+  std::optional<int64_t> memory_per_job;  // bytes a job may use: populations are split to fit
 };
 
-// Reads and expands a sweep file. Throws ConfigError naming the file, line and key.
+// Reads and expands a sweep file into jobs, longest first (by est_seconds). Throws ConfigError
+// naming the file, line and key.
 SweepPlan expand_sweep(const std::string& path, const SweepOptions& options);
+
+// --seeds as the sweep runner and `chdqn train` take it: a count K (seeds 0..K-1, with
+// `count_allowed`) or a list "0,1,2" / "0-9" / "0-4,10" (at most 100,000 seeds). Throws
+// ConfigError naming `key` and the text for anything else (0, -3, "a", an empty list).
+std::vector<uint64_t> parse_seeds(const std::string& text, const std::string& key,
+                                  bool count_allowed);
+
+// "0-9,12,20-29": seeds with consecutive runs abbreviated.
+std::string abbreviate_seeds(const std::vector<uint64_t>& seeds);
+
+// The rough population wall time on one core (seconds): est_steps env steps at
+// t(K) = 100 us + 63 us x K x parameters / 5,634, the per-step cost measured for CartPole
+// Ch-DQN N=4 populations (docs/performance.md), scaled by the network's size.
+double estimate_population_seconds(int64_t est_steps, int64_t members, int64_t parameters);
 
 // Writes each job's config to job.config_path (atomically), creating folders.
 void write_job_configs(const SweepPlan& plan);

@@ -13,6 +13,7 @@
 
 #include "core/dir_lock.h"
 #include "core/errors.h"
+#include "core/signals.h"
 #include "dqn/dqn_state.h"
 #include "dqn/resources.h"
 #include "dqn/run.h"
@@ -286,7 +287,22 @@ TrainResult train(const std::vector<MemberSpec>& members, const TrainOptions& op
   }
   cleanup.armed = false;
 
-  // ---- phase 2: write and train.
+  // ---- phase 2: write and train (unless a signal came first: then nothing is written).
+  if (StopRequest::requested()) {
+    for (const MemberSpec& m : members) {
+      if (std::any_of(total.members.begin(), total.members.end(),
+                      [&](const MemberResult& r) { return r.run_dir == run_dir(m).string(); })) {
+        continue;
+      }
+      total.members.push_back(MemberResult{
+          .run_dir = run_dir(m).string(),
+          .status = RunStatus::kInterrupted,
+          .message = fmt::format("signal {} before the run started; nothing was written",
+                                 StopRequest::signal_number())});
+    }
+    cleanup.armed = true;  // remove the folders and lock files this call created
+    return total;
+  }
   if (options.overwrite) {
     for (const auto& lock : locks) {
       for (const auto& entry : fs::directory_iterator(lock->dir())) {

@@ -1,0 +1,134 @@
+// Sweeps in progress (config/sweep_progress.h): plan.tsv read by column name, job and run
+// statuses recomputed from run folders, and the remaining wall time on run folders with known
+// paces and episode lengths (what experiments/run_sweep.sh and the Slurm backend print).
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <catch2/catch.hpp>
+#include <fmt/format.h>
+
+#include "config/sweep.h"
+#include "config/sweep_progress.h"
+#include "core/errors.h"
+#include "test_util.h"
+
+using namespace chdqn;
+namespace fs = std::filesystem;
+
+namespace {
+
+// A run folder whose curve.csv has `episodes` episodes of `length` steps each.
+std::string run_folder(const fs::path& root, const std::string& name, int episodes, int length,
+                       double seconds_per_step, const std::string& status = "") {
+  const fs::path d = root / name;
+  fs::create_directories(d);
+  std::ofstream f(d / "curve.csv");
+  f << "episode,env_steps,return,shaped_return,length,epsilon,mean_loss,mean_q,clamp_fraction,"
+       "wall_s\n";
+  for (int e = 1; e <= episodes; ++e) {
+    const int steps = e * length;
+    f << fmt::format("{},{},{},{},{},0.05,0.1,1.0,0,{:.3f}\n", e, steps, length, length, length,
+                     steps * seconds_per_step);
+  }
+  if (!status.empty()) std::ofstream(d / "summary.json") << "{\"status\": \"" << status << "\"}\n";
+  return d.string();
+}
+
+std::vector<std::string> job(const std::string& env, int64_t est_steps, int64_t budget_episodes,
+                             const std::vector<std::string>& dirs, double est_seconds = 99) {
+  std::string joined;
+  for (const auto& d : dirs) joined += (joined.empty() ? "" : ",") + d;
+  return {env + "/m", "pending", env, "m", "0", std::to_string(est_steps), "job.yaml", joined,
+          "pending", std::to_string(budget_episodes), "0", std::to_string(est_seconds)};
+}
+
+PlanTable plan(std::vector<std::vector<std::string>> rows) {
+  return PlanTable{.name = "t", .root = "/tmp", .header = plan_columns(), .rows = std::move(rows)};
+}
+
+}  // namespace
+
+TEST_CASE("sweep ETA: each run's pace and its recent episode length", "[config][sweep][eta]") {
+  test::TempDir tmp;
+  const auto done = run_folder(tmp.path(), "a", 20, 100, 0.01, "completed");
+  // 10 of 20 episodes done at 100 steps each, 0.01 s per step: 10 more episodes, 10 s.
+  const auto half = run_folder(tmp.path(), "b", 10, 100, 0.01);
+  const auto started = job("cartpole", 10000, 20, {done, half});
+  CHECK(remaining_seconds(plan({started}), 1) == Approx(10));
+  // A job not started yet: its est_steps scaled by the started runs' projected / est ratio
+  // (2,000 / 10,000) at their pace: 4,000 x 0.2 x 0.01 = 8 s.
+  const auto pending = job("cartpole", 4000, 20, {(tmp.path() / "never").string()});
+  CHECK(remaining_seconds(plan({started, pending}), 1) == Approx(18));
+  CHECK(remaining_seconds(plan({started, pending}), 2) == Approx(10));  // the longest job bounds it
+}
+
+TEST_CASE("sweep ETA: the plan's estimate until a run has a pace, 0 when all are done",
+          "[config][sweep][eta]") {
+  test::TempDir tmp;
+  CHECK(remaining_seconds(plan({job("acrobot", 1000, 0, {(tmp.path() / "x").string()}, 42)}), 2) ==
+        Approx(42));
+  const auto done = run_folder(tmp.path(), "d", 5, 10, 0.01, "completed");
+  CHECK(remaining_seconds(plan({job("acrobot", 1000, 0, {done})}), 2) == 0);
+  const auto diverged = run_folder(tmp.path(), "v", 5, 10, 0.01, "diverged");
+  CHECK(remaining_seconds(plan({job("acrobot", 1000, 0, {done, diverged})}), 2) == 0);
+  // A step budget: the remaining steps at the run's pace (500 of 1,000 steps, 0.02 s each).
+  const auto running = run_folder(tmp.path(), "r", 5, 100, 0.02);
+  CHECK(remaining_seconds(plan({job("acrobot", 1000, 0, {done, running})}), 2) == Approx(10));
+  // An interrupted or failed run is not done: it still counts.
+  const auto stopped = run_folder(tmp.path(), "s", 5, 100, 0.02, "interrupted");
+  CHECK(remaining_seconds(plan({job("acrobot", 1000, 0, {stopped})}), 1) == Approx(10));
+}
+
+TEST_CASE("sweep ETA: follows episodes that grow as the policy learns", "[config][sweep][eta]") {
+  const int length = GENERATE(50, 400);
+  test::TempDir tmp;
+  const auto d = run_folder(tmp.path(), "grow", 10, 10, 0.01);  // 10 short episodes: 100 steps
+  {
+    std::ofstream f(fs::path(d) / "curve.csv", std::ios::app);  // then 20 of `length`
+    int steps = 100;
+    for (int e = 11; e <= 30; ++e) {
+      steps += length;
+      f << fmt::format("{},{},{},{},{},0.05,0.1,1.0,0,{:.3f}\n", e, steps, length, length, length,
+                       steps * 0.01);
+    }
+  }
+  // 70 episodes left at `length` steps, 0.01 s per step, capped at est_steps = 100,000.
+  CHECK(remaining_seconds(plan({job("cartpole", 100000, 100, {d})}), 1) ==
+        Approx(70 * length * 0.01).epsilon(0.01));
+}
+
+TEST_CASE("plan.tsv: columns by name, statuses recomputed from the run folders",
+          "[config][sweep]") {
+  test::TempDir tmp;
+  const auto done = run_folder(tmp.path(), "a", 3, 10, 0.01, "completed");
+  const auto failed = run_folder(tmp.path(), "b", 3, 10, 0.01, "failed");
+  const std::string never = (tmp.path() / "c").string();
+  PlanTable p = plan({job("cartpole", 100, 0, {done, failed}), job("cartpole", 100, 0, {never}),
+                      job("cartpole", 100, 0, {done})});
+  refresh_statuses(p);
+  CHECK(p.at(0, "status") == "partial");
+  CHECK(p.at(0, "run_statuses") == "completed,failed");
+  CHECK(p.at(1, "status") == "pending");
+  CHECK(p.at(2, "status") == "done");
+  const std::string file = tmp / "plan.tsv";
+  std::ofstream(file) << format_plan(p);
+  const PlanTable back = read_plan(file);
+  CHECK(back.rows == p.rows);
+  CHECK(back.root == "/tmp");
+  CHECK_THROWS_AS(back.column("no_such_column"), ConfigError);
+}
+
+TEST_CASE("--seeds: a count or a list, nothing else", "[config][sweep]") {
+  CHECK(parse_seeds("3", "--seeds", true) == std::vector<uint64_t>{0, 1, 2});
+  CHECK(parse_seeds("0-2,7", "--seeds", true) == std::vector<uint64_t>{0, 1, 2, 7});
+  CHECK(parse_seeds("5", "--seeds", false) == std::vector<uint64_t>{5});
+  for (const char* bad : {"0", "-3", "", "a", "3-1", "1,1", "0-100000", "1,,2"}) {
+    CAPTURE(bad);
+    CHECK_THROWS_AS(parse_seeds(bad, "--seeds", true), ConfigError);
+  }
+  CHECK(abbreviate_seeds({0, 1, 2, 3, 7, 9, 10, 12, 13, 14}) == "0-3,7,9,10,12-14");
+  std::vector<uint64_t> many(1000);
+  for (uint64_t i = 0; i < 1000; ++i) many[i] = i;
+  CHECK(abbreviate_seeds(many) == "0-999");
+}
