@@ -58,12 +58,6 @@ QNetworkOptions network_options(const RunConfig& config, const EnvSpec& spec, in
 // Length of the feature vector phi(s) a config's network computes.
 int64_t feature_dim(const RunConfig& config, int64_t obs_dim);
 
-// Environments that expose a height (for reward shaping).
-template <class E>
-concept HasHeight = requires(const E& e) {
-  { e.height() } -> std::convertible_to<double>;
-};
-
 template <Environment Env>
 class Trainer {
  public:

@@ -65,6 +65,12 @@ concept Environment = requires(E env, const E cenv, Rng& rng, int action,
   { cenv.episode_over() } -> std::same_as<bool>;
 };
 
+// Environments that expose a height (reward shaping needs one).
+template <class E>
+concept HasHeight = requires(const E& e) {
+  { e.height() } -> std::convertible_to<double>;
+};
+
 // The step result of an environment type.
 template <Environment E>
 using StepOf = StepResult<std::tuple_size_v<typename E::Obs>>;
