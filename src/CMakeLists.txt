@@ -33,6 +33,7 @@ add_library(chdqn_core STATIC
   core/signals.cpp
   core/runtime.cpp
   dqn/config.cpp
+  dqn/config_schema.cpp
   dqn/flat_adam.cpp
   dqn/replay.cpp
   dqn/checkpoint.cpp
@@ -62,7 +63,8 @@ add_executable(chdqn
   cli/cmd_params.cpp
   cli/cmd_train.cpp
   cli/cmd_sweep.cpp
-  cli/cmd_bench.cpp)
+  cli/cmd_bench.cpp
+  cli/cmd_config.cpp)
 target_link_libraries(chdqn PRIVATE chdqn_core chdqn_config chdqn_envs chdqn_version CLI11::CLI11
                                     spdlog::spdlog nlohmann_json::nlohmann_json chdqn_options)
 set_target_properties(chdqn PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

@@ -92,7 +92,7 @@ RunConfig cartpole(const fs::path& out, const std::string& model = "mlp") {
   RunConfig c = load_run_config(fs::path(CHDQN_SOURCE_DIR) / "experiments/configs/cartpole.yaml");
   c.out_dir = out.string();
   c.run_name = "{model}/seed{seed}";
-  set_paper_model(c.network, model);
+  apply_model_label(c.network, model);
   c.budget = {.episodes = 0, .steps = 3000};
   c.dqn.learning_starts = 500;
   c.evaluation = {.every_episodes = 20, .episodes = 3};

@@ -1,12 +1,12 @@
 # Acrobot-v1 for the paper grid (Yazdannik et al., Section 4). Keys: docs/configuration.md.
 # Paper: larger networks (128-128) and a reward bonus proportional to the tip height, for all
 # models alike. Logged returns are the unshaped environment return (the paper's score).
+config_version: 2       # the file format (docs/configuration.md, "Versions")
 env: Acrobot-v1
 seed: 0
 run_name: "{env}/{model}/seed{seed}"
 out_dir: results/runs
 network:
-  model: mlp
   basis: none
   degree: 4
   hidden: [128, 128]     # paper: two hidden layers of 128 for Acrobot

@@ -2,12 +2,12 @@
 # Paper Table 1 values are marked "paper"; the rest the paper leaves out ("environment-specific")
 # and were chosen by tuning the MLP baseline first (docs/reproduction.md, "Tuning"), then used
 # unchanged for every model of this env.
+config_version: 2       # the file format (docs/configuration.md, "Versions")
 env: CartPole-v1
 seed: 0
 run_name: "{env}/{model}/seed{seed}"
 out_dir: results/runs
 network:
-  model: mlp
   basis: none            # the sweep sets chebyshev / degree per model
   degree: 4
   hidden: [64, 64]       # paper: two hidden layers of 64 (ReLU)

@@ -1,12 +1,12 @@
 # MountainCar-v0 for the paper grid (Yazdannik et al., Section 4). Keys: docs/configuration.md.
 # Paper Table 1 values are marked "paper"; the rest were chosen by tuning the MLP baseline
 # first (docs/reproduction.md, "Tuning"), then used unchanged for every model of this env.
+config_version: 2       # the file format (docs/configuration.md, "Versions")
 env: MountainCar-v0
 seed: 0
 run_name: "{env}/{model}/seed{seed}"
 out_dir: results/runs
 network:
-  model: mlp
   basis: none
   degree: 4
   hidden: [64, 64]       # paper: two hidden layers of 64 (ReLU)

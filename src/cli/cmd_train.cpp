@@ -55,9 +55,12 @@ struct TrainArgs {
 int run_train(const TrainArgs& a) {
   std::vector<MemberSpec> members;
   try {
-    std::vector<std::string> sets = a.sets;
-    if (!a.out.empty()) sets.push_back("out_dir=" + a.out);
-    const RunConfig base = load_run_config(a.config, sets);
+    // Errors name the argument that caused them: "--set dqn.gamma=2: dqn.gamma: ...".
+    std::vector<KeyOverride> overrides = command_line_overrides(a.sets);
+    if (!a.out.empty()) overrides.push_back(text_override("out_dir", a.out, "--out " + a.out));
+    LoadedConfig loaded = read_run_config(a.config, overrides);
+    for (const auto& w : loaded.warnings) spdlog::warn("{}", w);  // a migrated config_version
+    const RunConfig base = std::move(loaded.config);
     if (a.seeds.empty()) {
       members.push_back(make_member(base));
     } else {

@@ -26,7 +26,7 @@ int main(int argc, char** argv) {
 
   const std::vector<Command> commands = {
       add_replay_command(app), add_params_command(app), add_train_command(app),
-      add_sweep_command(app),  add_bench_command(app),
+      add_sweep_command(app),  add_bench_command(app),  add_config_command(app),
   };
 
   try {

@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
+#include <spdlog/spdlog.h>
 #include <yaml-cpp/yaml.h>
 #include <nlohmann/json.hpp>
 
@@ -34,7 +36,11 @@ namespace {
 struct Override {
   std::string key;
   std::string value;  // YAML text of the value
+  int line = 0;       // in the sweep file
 };
+
+// A sweep may run at most this many seeds per cell (a count or a list).
+constexpr int64_t kMaxSweepSeeds = 10000;
 
 std::string yaml_text(const YAML::Node& n) {
   YAML::Emitter e;
@@ -58,8 +64,47 @@ std::vector<Override> read_overrides(const YAML::Node& n, const std::string& whe
   if (!n || n.IsNull()) return out;
   if (!n.IsMap())
     throw ConfigError(where, "expected a mapping of key.path: value", file, line_of(n));
-  for (const auto& kv : n) out.push_back({kv.first.as<std::string>(), yaml_text(kv.second)});
+  for (const auto& kv : n) {
+    out.push_back({kv.first.Scalar(), yaml_text(kv.second), line_of(kv.first)});
+  }
   return out;
+}
+
+std::string scalar(const YAML::Node& n, const std::string& key, const std::string& what,
+                   const std::string& file) {
+  if (!n.IsScalar() || n.Scalar().empty()) {
+    throw ConfigError(key, fmt::format("expected {}, got {}", what, describe_node(n)), file,
+                      line_of(n));
+  }
+  return n.Scalar();
+}
+
+// seeds: a count K (seeds 0..K-1) or a list of distinct seeds.
+std::vector<uint64_t> read_seeds(const YAML::Node& s, const std::string& file) {
+  std::vector<uint64_t> seeds;
+  const auto fail = [&](const YAML::Node& at, const std::string& problem) {
+    return ConfigError("seeds", problem, file, line_of(at));
+  };
+  if (s.IsScalar()) {
+    const IntegerRead r = read_integer(s, Interval::closed(1, kMaxSweepSeeds), Interval::any());
+    if (!r.problem.empty()) throw fail(s, r.problem);
+    for (int64_t i = 0; i < r.value; ++i) seeds.push_back(static_cast<uint64_t>(i));
+    return seeds;
+  }
+  if (!s.IsSequence() || s.size() == 0 || s.size() > kMaxSweepSeeds) {
+    throw fail(s, fmt::format("expected a count or a list of 1 to {} seeds", kMaxSweepSeeds));
+  }
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const IntegerRead r =
+        read_integer(s[i], Interval::at_least(0), Interval::right_open(0, 0x1p63));
+    if (!r.problem.empty()) throw fail(s[i], fmt::format("[{}]: {}", i, r.problem));
+    const auto seed = static_cast<uint64_t>(r.value);
+    if (std::find(seeds.begin(), seeds.end(), seed) != seeds.end()) {
+      throw fail(s[i], fmt::format("seed {} is listed twice", seed));
+    }
+    seeds.push_back(seed);
+  }
+  return seeds;
 }
 
 std::string run_status(const fs::path& dir) {
@@ -81,14 +126,13 @@ std::string run_status(const fs::path& dir) {
 }  // namespace
 
 SweepPlan expand_sweep(const std::string& path, const SweepOptions& opt) {
-  if (!fs::exists(path)) throw ConfigError("", "no such file", path);
-  const YAML::Node root = parse_yaml(read_file(path), path);
+  const YAML::Node root = load_yaml_file(path);  // no directories, no duplicate keys
   if (!root.IsMap()) throw ConfigError("", "a sweep file is a mapping", path);
   const std::vector<std::string> known = {"name",  "description",  "envs", "models",
                                           "seeds", "overrides",    "grid", "quick",
                                           "skip",  "env_overrides"};
   for (const auto& kv : root) {
-    const auto key = kv.first.as<std::string>();
+    const auto key = kv.first.Scalar();
     if (std::find(known.begin(), known.end(), key) == known.end()) {
       throw ConfigError(key, fmt::format("unknown key (known: {})", fmt::join(known, ", ")), path,
                         line_of(kv.first));
@@ -102,21 +146,18 @@ SweepPlan expand_sweep(const std::string& path, const SweepOptions& opt) {
     return n;
   };
   SweepPlan plan;
-  plan.name = root["name"] ? root["name"].as<std::string>() : fs::path(path).stem().string();
+  plan.name =
+      root["name"] ? scalar(root["name"], "name", "a name", path) : fs::path(path).stem().string();
+  if (plan.name.find('/') != std::string::npos || plan.name.starts_with(".")) {
+    throw ConfigError("name",
+                      fmt::format("'{}' must be a folder name (no '/', no leading '.')", plan.name),
+                      path, line_of(root["name"]));
+  }
   if (opt.quick) plan.name += "-quick";
   plan.root = (fs::path(opt.out) / plan.name).string();
 
   std::vector<uint64_t> seeds = {0, 1, 2};
-  if (const YAML::Node s = root["seeds"]) {
-    seeds.clear();
-    if (s.IsScalar()) {
-      for (int i = 0; i < s.as<int>(); ++i) seeds.push_back(i);
-    } else if (s.IsSequence()) {
-      for (const auto& x : s) seeds.push_back(x.as<uint64_t>());
-    } else {
-      throw ConfigError("seeds", "a list of seeds or a count", path, line_of(s));
-    }
-  }
+  if (const YAML::Node s = root["seeds"]) seeds = read_seeds(s, path);
   if (opt.seeds) {
     if (*opt.seeds < 1) throw ConfigError("--seeds", "must be >= 1");
     seeds.clear();
@@ -135,7 +176,7 @@ SweepPlan expand_sweep(const std::string& path, const SweepOptions& opt) {
     if (!grid.IsMap())
       throw ConfigError("grid", "expected key.path: [values]", path, line_of(grid));
     for (const auto& axis : grid) {
-      const auto key = axis.first.as<std::string>();
+      const auto key = axis.first.Scalar();
       if (!axis.second.IsSequence() || axis.second.size() == 0) {
         throw ConfigError("grid." + key, "expected a non-empty list of values", path,
                           line_of(axis.second));
@@ -144,7 +185,7 @@ SweepPlan expand_sweep(const std::string& path, const SweepOptions& opt) {
       for (const auto& p : points) {
         for (const auto& v : axis.second) {
           auto q = p;
-          q.push_back({key, yaml_text(v)});
+          q.push_back({key, yaml_text(v), line_of(v)});
           next.push_back(q);
         }
       }
@@ -169,7 +210,7 @@ SweepPlan expand_sweep(const std::string& path, const SweepOptions& opt) {
     if (!sk.IsSequence())
       throw ConfigError("skip", "expected a list of env/model", path, line_of(sk));
     for (const auto& item : sk) {
-      const auto cell = item.as<std::string>();
+      const auto cell = scalar(item, "skip", "env/model", path);
       const auto slash = cell.find('/');
       if (slash == std::string::npos || !envs[cell.substr(0, slash)] ||
           !models[cell.substr(slash + 1)]) {
@@ -181,41 +222,51 @@ SweepPlan expand_sweep(const std::string& path, const SweepOptions& opt) {
     }
   }
 
+  std::set<std::string> warned;  // migration warnings, once per base config
   for (const auto& e : envs) {
-    const auto env_label = e.first.as<std::string>();
+    const auto env_label = e.first.Scalar();
     if (!selected(opt.envs, env_label)) continue;
-    const auto base_path = e.second.as<std::string>();
+    const auto base_path = scalar(e.second, "envs." + env_label, "a run config path", path);
     const auto env_specific =
         env_overrides && env_overrides[env_label]
             ? read_overrides(env_overrides[env_label], "env_overrides." + env_label, path)
             : std::vector<Override>{};
     for (const auto& m : models) {
-      const auto model_label = m.first.as<std::string>();
+      const auto model_label = m.first.Scalar();
       if (!selected(opt.models, model_label)) continue;
       if (std::find(skip.begin(), skip.end(), env_label + "/" + model_label) != skip.end())
         continue;
       const auto model_overrides = read_overrides(m.second, "models." + model_label, path);
       for (const auto& point : points) {
-        std::vector<std::string> sets;
-        sets.push_back("network.model=" + model_label);
+        // Each override is located at its line of the sweep file in errors.
+        std::vector<KeyOverride> sets;
+        const auto add = [&](const std::string& assignment, int line) {
+          sets.push_back({.assignment = assignment, .file = path, .line = line});
+        };
+        add("network.model=" + model_label, line_of(m.first));
         for (const auto* group : {&overrides, &env_specific, &model_overrides, &point}) {
-          for (const auto& o : *group) sets.push_back(o.key + "=" + o.value);
+          for (const auto& o : *group) add(o.key + "=" + o.value, o.line);
         }
         if (opt.quick) {
-          for (const auto& o : quick) sets.push_back(o.key + "=" + o.value);
+          for (const auto& o : quick) add(o.key + "=" + o.value, o.line);
         }
         std::string variant;
         for (const auto& o : point) {
           if (!variant.empty()) variant += ',';
           variant += folder_safe(o.key + "=" + o.value);
         }
-        // Quoted: unquoted {env} would be a YAML flow mapping.
-        sets.push_back(fmt::format("out_dir=\"{}\"", plan.root));
-        sets.push_back(fmt::format("run_name=\"{{env}}/{{model}}/{}seed{{seed}}\"",
-                                   variant.empty() ? "" : variant + "/"));
+        sets.push_back(text_override("out_dir", plan.root, path));
+        sets.push_back(text_override(
+            "run_name",
+            fmt::format("{{env}}/{{model}}/{}seed{{seed}}", variant.empty() ? "" : variant + "/"),
+            path));
         RunConfig base;
         try {
-          base = load_run_config(base_path, sets);
+          LoadedConfig loaded = read_run_config(base_path, sets);
+          for (const auto& w : loaded.warnings) {
+            if (warned.insert(w).second) spdlog::warn("{}", w);
+          }
+          base = std::move(loaded.config);
         } catch (const ConfigError& err) {
           throw ConfigError(err.key(),
                             fmt::format("{} (in sweep {}, env {}, model {})", err.problem(), path,

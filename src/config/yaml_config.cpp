@@ -1,324 +1,282 @@
 #include "config/yaml_config.h"
 
-#include <cmath>
-#include <filesystem>
-#include <fstream>
-#include <set>
-#include <sstream>
-
 #include <fmt/format.h>
 #include <fmt/ranges.h>
+#include <spdlog/spdlog.h>
 #include <yaml-cpp/yaml.h>
 
-#include "config/yaml_tree.h"
 #include "core/errors.h"
+#include "dqn/config_schema.h"
 
 namespace chdqn {
 namespace {
 
-// Reads one mapping strictly: every key must be known; `done()` reports the first unknown one.
-class Section {
- public:
-  Section(YAML::Node node, std::string path, const TreeSource& src)
-      : node_(std::move(node)), path_(std::move(path)), src_(src) {
-    if (node_ && !node_.IsNull() && !node_.IsMap()) fail_at(node_, path_, "expected a mapping");
-  }
-
-  template <class T>
-  void get(const std::string& key, T& out) {
-    known_.push_back(key);
-    if (!node_ || node_.IsNull()) return;
-    const YAML::Node& map = node_;  // const access never inserts
-    const YAML::Node v = map[key];
-    if (!v) return;
-    out = convert<T>(v, join(key));
-  }
-
-  // A string key whose value must be one of `choices` (parsed by `parse`).
-  template <class Enum, class Parse>
-  void get_choice(const std::string& key, Enum& out, Parse parse, const char* choices) {
-    std::string text;
-    get(key, text);
-    if (text.empty()) return;
-    const auto v = parse(text);
-    if (!v) {
-      const YAML::Node& map = node_;
-      fail_at(map[key], join(key), fmt::format("'{}' is not one of {}", text, choices));
-    }
-    out = *v;
-  }
-
-  Section sub(const std::string& key) {
-    known_.push_back(key);
-    const YAML::Node& map = node_;
-    YAML::Node v = (node_ && node_.IsMap()) ? map[key] : YAML::Node();
-    return {v, join(key), src_};
-  }
-
-  void done() const {
-    if (!node_ || !node_.IsMap()) return;
-    for (const auto& kv : node_) {
-      const auto key = kv.first.as<std::string>();
-      if (std::find(known_.begin(), known_.end(), key) == known_.end()) {
-        fail_at(kv.first, join(key),
-                fmt::format("unknown key (known keys{}: {})", path_.empty() ? "" : " of " + path_,
-                            fmt::join(known_, ", ")));
-      }
-    }
-  }
-
-  [[noreturn]] void fail_at(const YAML::Node& n, const std::string& key,
-                            const std::string& problem) const {
-    throw ConfigError(key, problem + src_.note(key), src_.file, line_of(n));
-  }
-
- private:
-  std::string join(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
-
-  template <class T>
-  T convert(const YAML::Node& v, const std::string& key) const {
-    if constexpr (std::is_same_v<T, bool>) {
-      bool b = false;
-      if (v.IsScalar() && YAML::convert<bool>::decode(v, b)) return b;
-      fail_at(v, key, fmt::format("expected true or false, got '{}'", scalar(v)));
-    } else if constexpr (std::is_integral_v<T>) {
-      if (v.IsScalar()) {
-        // Accept 1e5 and 50000.0 for integers, not 1.5.
-        double d = 0;
-        if (YAML::convert<double>::decode(v, d) && std::isfinite(d) && std::floor(d) == d) {
-          if (std::is_unsigned_v<T> && d < 0) {
-            fail_at(v, key, fmt::format("must be >= 0, got {}", scalar(v)));
-          }
-          if (std::abs(d) < 9.0e15) return static_cast<T>(d);
-        }
-        T i{};
-        if (YAML::convert<T>::decode(v, i)) return i;
-      }
-      fail_at(v, key, fmt::format("expected an integer, got '{}'", scalar(v)));
-    } else if constexpr (std::is_floating_point_v<T>) {
-      double d = 0;
-      if (v.IsScalar() && YAML::convert<double>::decode(v, d)) return d;
-      fail_at(v, key, fmt::format("expected a number, got '{}'", scalar(v)));
-    } else if constexpr (std::is_same_v<T, std::string>) {
-      if (v.IsScalar()) return v.Scalar();
-      fail_at(v, key, "expected a string");
-    } else {  // std::vector<E>
-      if (!v.IsSequence()) fail_at(v, key, fmt::format("expected a list, got '{}'", scalar(v)));
-      T out;
-      for (std::size_t i = 0; i < v.size(); ++i) {
-        out.push_back(convert<typename T::value_type>(v[i], fmt::format("{}[{}]", key, i)));
-      }
-      return out;
-    }
-  }
-
-  static std::string scalar(const YAML::Node& v) {
-    if (v.IsScalar()) return v.Scalar();
-    if (v.IsSequence()) return "a list";
-    if (v.IsMap()) return "a mapping";
-    return "null";
-  }
-
-  YAML::Node node_;
-  std::string path_;
-  const TreeSource& src_;
-  std::vector<std::string> known_;
-};
-
-std::optional<LossKind> parse_loss(const std::string& s) {
-  if (s == "mse") return LossKind::kMse;
-  if (s == "huber") return LossKind::kHuber;
-  return std::nullopt;
+std::string join_path(const std::string& prefix, const std::string& name) {
+  return prefix.empty() ? name : prefix + "." + name;
 }
 
-std::optional<ShapingKind> parse_shaping(const std::string& s) {
-  if (s == "none") return ShapingKind::kNone;
-  if (s == "height_bonus") return ShapingKind::kHeightBonus;
-  if (s == "potential") return ShapingKind::kPotential;
-  return std::nullopt;
+// Every key in the tree must be a schema key or section; sections must be mappings.
+void check_known_keys(const YAML::Node& node, const std::string& prefix, const TreeSource& src) {
+  if (!node || node.IsNull()) return;
+  if (!node.IsMap()) {
+    throw prefix.empty() ? src.error_at(node, "", "the top level must be a mapping of keys")
+                         : src.error_at(node, prefix, "expected a mapping");
+  }
+  for (const auto& kv : node) {
+    const std::string path = join_path(prefix, kv.first.Scalar());
+    if (find_config_key(path) != nullptr) continue;
+    if (is_config_section(path)) {
+      check_known_keys(kv.second, path, src);
+      continue;
+    }
+    throw src.error_at(
+        kv.first, path,
+        fmt::format("unknown key (known keys{}: {})", prefix.empty() ? "" : " of " + prefix,
+                    fmt::join(config_section_children(prefix), ", ")));
+  }
+}
+
+double read_real(const ConfigKey& k, const YAML::Node& n, const std::string& key,
+                 const TreeSource& src) {
+  double d = 0;
+  if (!n.IsScalar() || !YAML::convert<double>::decode(n, d)) {
+    throw src.error_at(n, key, "expected a number, got " + describe_node(n));
+  }
+  if (const std::string p = k.number_problem(d); !p.empty()) {
+    throw src.error_at(n, key, fmt::format("{} (got {})", p, n.Scalar()));
+  }
+  return d;
+}
+
+int64_t read_int(const ConfigKey& k, const YAML::Node& n, const std::string& key,
+                 const TreeSource& src) {
+  const IntegerRead r = read_integer(n, k.range, k.type_range);
+  if (!r.problem.empty()) throw src.error_at(n, key, r.problem);
+  return r.value;
+}
+
+// One key's value from its node: type, range (before converting), list length (before reading
+// the elements), choices.
+KeyValue read_value(const ConfigKey& k, const YAML::Node& n, const TreeSource& src) {
+  switch (k.type) {
+    case KeyType::kBool: {
+      bool b = false;
+      if (!n.IsScalar() || !YAML::convert<bool>::decode(n, b)) {
+        throw src.error_at(n, k.path, "expected true or false, got " + describe_node(n));
+      }
+      return b;
+    }
+    case KeyType::kInt:
+      return read_int(k, n, k.path, src);
+    case KeyType::kReal:
+      return read_real(k, n, k.path, src);
+    case KeyType::kText:
+    case KeyType::kChoice: {
+      if (!n.IsScalar()) throw src.error_at(n, k.path, "expected text, got " + describe_node(n));
+      if (const std::string p = k.text_problem(n.Scalar()); !p.empty()) {
+        throw src.error_at(n, k.path, p);
+      }
+      return n.Scalar();
+    }
+    case KeyType::kIntList:
+    case KeyType::kRealList: {
+      if (!n.IsSequence())
+        throw src.error_at(n, k.path, "expected a list, got " + describe_node(n));
+      if (const std::string p = k.items_problem(n.size()); !p.empty()) {
+        throw src.error_at(n, k.path, fmt::format("{} (got {})", p, n.size()));
+      }
+      std::vector<int64_t> ints;
+      std::vector<double> reals;
+      for (std::size_t i = 0; i < n.size(); ++i) {
+        const std::string key = fmt::format("{}[{}]", k.path, i);
+        if (k.type == KeyType::kIntList) {
+          ints.push_back(read_int(k, n[i], key, src));
+        } else {
+          reals.push_back(read_real(k, n[i], key, src));
+        }
+      }
+      if (k.type == KeyType::kIntList) return ints;
+      return reals;
+    }
+  }
+  return false;
 }
 
 RunConfig from_tree(const YAML::Node& root, const TreeSource& src) {
-  if (root && !root.IsNull() && !root.IsMap()) {
-    throw ConfigError("", "the top level must be a mapping of keys", src.file, line_of(root));
-  }
+  check_known_keys(root, "", src);
   // The env decides the defaults, so it is read first.
-  std::string env = "CartPole-v1";
-  if (root && root["env"]) {
-    Section top(root, "", src);
-    top.get("env", env);
+  const ConfigKey& env = config_key("env");
+  RunConfig c = default_run_config(RunConfig{}.env);
+  if (const YAML::Node n = find_node(root, env.path)) {
+    env.set(c, read_value(env, n, src));
+    c = default_run_config(c.env);
   }
-  RunConfig c;
-  try {
-    c = default_run_config(env);
-  } catch (const std::invalid_argument& e) {
-    throw ConfigError("env", e.what(), src.file, line_of(root["env"]));
+  for (const ConfigKey& k : config_keys()) {
+    if (const YAML::Node n = find_node(root, k.path)) k.set(c, read_value(k, n, src));
   }
-
-  Section top(root, "", src);
-  top.get("env", c.env);
-  top.get("seed", c.seed);
-  top.get("run_name", c.run_name);
-  top.get("out_dir", c.out_dir);
-  top.get("score_window", c.score_window);
-  top.get("threads", c.threads);
-
-  Section net = top.sub("network");
-  net.get("model", c.network.model);
-  net.get_choice("basis", c.network.basis, parse_basis,
-                 "none, chebyshev, fourier, fourier_coupled");
-  net.get("degree", c.network.degree);
-  net.get("hidden", c.network.hidden);
-  net.get("activation", c.network.activation);
-  net.get("normalize_input", c.network.normalize_input);
-  net.get("match_chebyshev_parameters", c.network.match_chebyshev_parameters);
-  net.done();
-
-  Section norm = top.sub("normalizer");
-  norm.get("low", c.normalizer.low);
-  norm.get("high", c.normalizer.high);
-  norm.done();
-
-  Section dqn = top.sub("dqn");
-  dqn.get("gamma", c.dqn.gamma);
-  dqn.get("learning_rate", c.dqn.learning_rate);
-  dqn.get("adam_beta1", c.dqn.adam_beta1);
-  dqn.get("adam_beta2", c.dqn.adam_beta2);
-  dqn.get("adam_eps", c.dqn.adam_eps);
-  dqn.get("batch_size", c.dqn.batch_size);
-  dqn.get("replay_capacity", c.dqn.replay_capacity);
-  dqn.get("target_update_every", c.dqn.target_update_every);
-  dqn.get("learning_starts", c.dqn.learning_starts);
-  dqn.get("train_every", c.dqn.train_every);
-  dqn.get_choice("loss", c.dqn.loss, parse_loss, "mse, huber");
-  dqn.get("huber_delta", c.dqn.huber_delta);
-  dqn.get("max_grad_norm", c.dqn.max_grad_norm);
-  dqn.done();
-
-  Section ex = top.sub("exploration");
-  ex.get("epsilon_start", c.exploration.epsilon_start);
-  ex.get("epsilon_end", c.exploration.epsilon_end);
-  ex.get("decay_steps", c.exploration.decay_steps);
-  ex.done();
-
-  Section budget = top.sub("budget");
-  budget.get("episodes", c.budget.episodes);
-  budget.get("steps", c.budget.steps);
-  budget.done();
-
-  Section ev = top.sub("evaluation");
-  ev.get("every_episodes", c.evaluation.every_episodes);
-  ev.get("episodes", c.evaluation.episodes);
-  ev.done();
-
-  Section ck = top.sub("checkpoint");
-  ck.get("every_episodes", c.checkpoint.every_episodes);
-  ck.done();
-
-  Section sh = top.sub("reward_shaping");
-  sh.get_choice("kind", c.reward_shaping.kind, parse_shaping, "none, height_bonus, potential");
-  sh.get("coef", c.reward_shaping.coef);
-  sh.done();
-
-  Section solve = top.sub("solve");
-  solve.get("threshold", c.solve.threshold);
-  solve.get("window", c.solve.window);
-  solve.done();
-
-  top.done();
   return c;
+}
+
+// --- versions --------------------------------------------------------------------------------
+
+int file_version(const YAML::Node& root, const TreeSource& src) {
+  const YAML::Node n = find_node(root, "config_version");
+  if (!n) return 1;
+  const ConfigKey& k = config_key("config_version");
+  const IntegerRead r = read_integer(n, k.range, k.type_range);
+  if (!r.problem.empty()) {
+    throw src.error_at(
+        n, k.path,
+        fmt::format("{} (this chdqn reads versions 1 to {})", r.problem, kConfigVersion));
+  }
+  return static_cast<int>(r.value);
+}
+
+// Version 1 -> 2. Version 1 is every config written before config_version existed:
+//  - network.match_parameters_of_degree: -1 meant off; N >= 0 widened the MLP (basis none) to
+//    the parameter count of the Ch-DQN of degree N with the same hidden layers, whatever
+//    network.degree said (unused by basis none). Version 2 spells that
+//    match_chebyshev_parameters: true with degree: N.
+//  - the network was the reference implementation.
+std::vector<std::string> migrate_v1(YAML::Node& root, const TreeSource& src) {
+  std::vector<std::string> notes;
+  if (!root || root.IsNull()) root = YAML::Node(YAML::NodeType::Map);
+  if (!root["network"] || root["network"].IsNull()) {
+    root["network"] = YAML::Node(YAML::NodeType::Map);
+  }
+  YAML::Node net = root["network"];
+  if (!net.IsMap()) return notes;  // reported as "network: expected a mapping" later
+  const std::string old_key = "network.match_parameters_of_degree";
+  if (const YAML::Node old = find_node(root, old_key)) {
+    const IntegerRead r = read_integer(old, Interval::at_least(-1), Interval::closed(-1, 64));
+    if (!r.problem.empty()) {
+      throw src.error_at(old, old_key, r.problem + " (-1: off; N: match the Ch-DQN of degree N)");
+    }
+    if (find_node(root, "network.match_chebyshev_parameters")) {
+      throw src.error_at(old, old_key,
+                         "give either this (version 1) or network.match_chebyshev_parameters "
+                         "(version 2), not both");
+    }
+    net.remove("match_parameters_of_degree");
+    if (r.value < 0) {
+      notes.push_back(fmt::format("{}: -1 (off) dropped", old_key));
+    } else {
+      const YAML::Node degree = find_node(root, "network.degree");
+      notes.push_back(
+          fmt::format("{}: {} -> network.match_chebyshev_parameters: true, network.degree: {}{}",
+                      old_key, r.value, r.value,
+                      degree && degree.IsScalar()
+                          ? fmt::format(" (was {}, unused by basis none)", degree.Scalar())
+                          : ""));
+      net["match_chebyshev_parameters"] = true;
+      net["degree"] = r.value;
+    }
+  }
+  if (!find_node(root, "network.implementation")) {
+    net["implementation"] = to_string(NetworkImplementation::kReference);
+    notes.push_back("network.implementation: reference (what version-1 results were made with)");
+  }
+  return notes;
+}
+
+std::vector<std::string> migrate(YAML::Node& root, int version, const TreeSource& src) {
+  std::vector<std::string> warnings;
+  if (version == 1) {
+    const auto notes = migrate_v1(root, src);
+    warnings.push_back(fmt::format(
+        "{}: no config_version: read as version 1 and migrated to version {} ({}); add "
+        "`config_version: {}` to a file you edit, or get the migrated file from `chdqn config "
+        "resolve --config {}` (docs/configuration.md, \"Versions\")",
+        src.file, kConfigVersion, fmt::join(notes, "; "), kConfigVersion, src.file));
+  }
+  root["config_version"] = kConfigVersion;
+  return warnings;
 }
 
 }  // namespace
 
-RunConfig parse_run_config(const std::string& yaml, const std::string& source,
-                           const std::vector<std::string>& sets) {
+LoadedConfig read_run_config_text(const std::string& yaml, const std::string& source,
+                                  const std::vector<KeyOverride>& overrides) {
   TreeSource src{.file = source};
   YAML::Node root = parse_yaml(yaml, source);
-  for (const auto& s : sets) apply_set(root, s, src);
-  RunConfig c = from_tree(root, src);
-  try {
-    validate(c);
-  } catch (const ConfigError& e) {
-    throw ConfigError(e.key(), e.problem() + src.note(e.key()), source,
-                      line_of(find_node(root, e.key())));
+  if (root && !root.IsNull() && !root.IsMap()) {
+    throw src.error_at(root, "", "the top level must be a mapping of keys");
   }
-  return c;
+  for (const auto& o : overrides) apply_set(root, o, src);
+  LoadedConfig out;
+  out.file_version = file_version(root, src);
+  out.warnings = migrate(root, out.file_version, src);
+  out.config = from_tree(root, src);
+  try {
+    validate(out.config);
+  } catch (const ConfigError& e) {
+    throw src.error(root, e.key(), e.problem());
+  }
+  out.config.network.model = model_label(out.config.network);
+  return out;
 }
 
-RunConfig load_run_config(const std::string& path, const std::vector<std::string>& sets) {
-  if (!std::filesystem::exists(path)) throw ConfigError("", "no such file", path);
-  std::ifstream in(path);
-  if (!in) throw ConfigError("", "cannot read file", path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parse_run_config(ss.str(), path, sets);
+LoadedConfig read_run_config(const std::string& path, const std::vector<KeyOverride>& overrides) {
+  return read_run_config_text(read_yaml_file(path), path, overrides);
 }
 
 namespace {
 
-YAML::Node num(double v) { return YAML::Node(fmt::format("{}", v)); }
-YAML::Node nums(const std::vector<double>& v) {
-  YAML::Node n(YAML::NodeType::Sequence);
-  for (const double x : v) n.push_back(num(x));
-  n.SetStyle(YAML::EmitterStyle::Flow);
-  return n;
+RunConfig logged(LoadedConfig loaded) {
+  for (const auto& w : loaded.warnings) spdlog::warn("{}", w);
+  return std::move(loaded.config);
 }
-template <class T>
-YAML::Node ints(const std::vector<T>& v) {
-  YAML::Node n(YAML::NodeType::Sequence);
-  for (const T x : v) n.push_back(x);
-  n.SetStyle(YAML::EmitterStyle::Flow);
-  return n;
+
+}  // namespace
+
+RunConfig load_run_config(const std::string& path, const std::vector<std::string>& sets) {
+  return logged(read_run_config(path, command_line_overrides(sets)));
+}
+
+RunConfig parse_run_config(const std::string& yaml, const std::string& source,
+                           const std::vector<std::string>& sets) {
+  return logged(read_run_config_text(yaml, source, command_line_overrides(sets)));
+}
+
+namespace {
+
+YAML::Node value_node(const KeyValue& value) {
+  return std::visit(
+      [](const auto& v) -> YAML::Node {
+        using T = std::decay_t<decltype(v)>;
+        if constexpr (std::is_same_v<T, double>) {
+          return YAML::Node(fmt::format("{}", v));  // shortest text that reads back exactly
+        } else if constexpr (std::is_same_v<T, std::vector<double>>) {
+          YAML::Node n(YAML::NodeType::Sequence);
+          for (const double x : v) n.push_back(fmt::format("{}", x));
+          n.SetStyle(YAML::EmitterStyle::Flow);
+          return n;
+        } else if constexpr (std::is_same_v<T, std::vector<int64_t>>) {
+          YAML::Node n(YAML::NodeType::Sequence);
+          for (const int64_t x : v) n.push_back(x);
+          n.SetStyle(YAML::EmitterStyle::Flow);
+          return n;
+        } else {
+          return YAML::Node(v);
+        }
+      },
+      value);
 }
 
 YAML::Node tree(const RunConfig& c, bool for_fingerprint) {
-  YAML::Node r;
-  r["env"] = c.env;
-  r["seed"] = c.seed;
-  if (!for_fingerprint) {
-    r["run_name"] = c.run_name;
-    r["out_dir"] = c.out_dir;
+  YAML::Node root(YAML::NodeType::Map);
+  for (const ConfigKey& k : config_keys()) {
+    if (for_fingerprint && k.role != KeyRole::kRun) continue;
+    const auto parts = split_key_path(k.path);
+    YAML::Node node = root;
+    for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
+      const YAML::Node child = node[parts[i]];
+      if (!child) node[parts[i]] = YAML::Node(YAML::NodeType::Map);
+      node.reset(node[parts[i]]);
+    }
+    node[parts.back()] = value_node(k.get(c));
   }
-  r["network"]["model"] = c.network.model;
-  r["network"]["basis"] = to_string(c.network.basis);
-  r["network"]["degree"] = c.network.degree;
-  r["network"]["hidden"] = ints(c.network.hidden);
-  r["network"]["activation"] = c.network.activation;
-  r["network"]["normalize_input"] = c.network.normalize_input;
-  r["network"]["match_chebyshev_parameters"] = c.network.match_chebyshev_parameters;
-  r["normalizer"]["low"] = nums(c.normalizer.low);
-  r["normalizer"]["high"] = nums(c.normalizer.high);
-  r["dqn"]["gamma"] = num(c.dqn.gamma);
-  r["dqn"]["learning_rate"] = num(c.dqn.learning_rate);
-  r["dqn"]["adam_beta1"] = num(c.dqn.adam_beta1);
-  r["dqn"]["adam_beta2"] = num(c.dqn.adam_beta2);
-  r["dqn"]["adam_eps"] = num(c.dqn.adam_eps);
-  r["dqn"]["batch_size"] = c.dqn.batch_size;
-  r["dqn"]["replay_capacity"] = c.dqn.replay_capacity;
-  r["dqn"]["target_update_every"] = c.dqn.target_update_every;
-  r["dqn"]["learning_starts"] = c.dqn.learning_starts;
-  r["dqn"]["train_every"] = c.dqn.train_every;
-  r["dqn"]["loss"] = to_string(c.dqn.loss);
-  r["dqn"]["huber_delta"] = num(c.dqn.huber_delta);
-  r["dqn"]["max_grad_norm"] = num(c.dqn.max_grad_norm);
-  r["exploration"]["epsilon_start"] = num(c.exploration.epsilon_start);
-  r["exploration"]["epsilon_end"] = num(c.exploration.epsilon_end);
-  r["exploration"]["decay_steps"] = c.exploration.decay_steps;
-  if (!for_fingerprint) {
-    r["budget"]["episodes"] = c.budget.episodes;
-    r["budget"]["steps"] = c.budget.steps;
-  }
-  r["evaluation"]["every_episodes"] = c.evaluation.every_episodes;
-  r["evaluation"]["episodes"] = c.evaluation.episodes;
-  if (!for_fingerprint) r["checkpoint"]["every_episodes"] = c.checkpoint.every_episodes;
-  r["reward_shaping"]["kind"] = to_string(c.reward_shaping.kind);
-  r["reward_shaping"]["coef"] = num(c.reward_shaping.coef);
-  r["solve"]["threshold"] = num(c.solve.threshold);
-  r["solve"]["window"] = c.solve.window;
-  r["score_window"] = c.score_window;
-  r["threads"] = c.threads;
-  return r;
+  return root;
 }
 
 std::string emit(const YAML::Node& n) {
@@ -337,8 +295,9 @@ std::string to_yaml(const RunConfig& config) {
 std::string fingerprint(const RunConfig& config) { return emit(tree(config, true)); }
 
 MemberSpec make_member(const RunConfig& config) {
-  return MemberSpec{
-      .config = config, .resolved_yaml = to_yaml(config), .fingerprint = fingerprint(config)};
+  RunConfig c = config;
+  c.network.model = model_label(c.network);
+  return MemberSpec{.config = c, .resolved_yaml = to_yaml(c), .fingerprint = fingerprint(c)};
 }
 
 }  // namespace chdqn

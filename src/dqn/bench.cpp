@@ -45,7 +45,7 @@ RunConfig bench_config(const std::string& env, const std::string& model,
   RunConfig c = default_run_config(env);
   c.out_dir = dir.string();
   c.run_name = "{env}/{model}/seed{seed}";
-  set_paper_model(c.network, model);
+  apply_model_label(c.network, model);
   c.evaluation = {.every_episodes = 0, .episodes = 0};
   c.checkpoint.every_episodes = 0;
   c.dqn.learning_rate = 2.5e-4;

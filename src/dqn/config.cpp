@@ -1,11 +1,17 @@
 #include "dqn/config.h"
 
+#include <algorithm>
+#include <array>
+#include <cctype>
 #include <cmath>
 #include <numbers>
+#include <optional>
+#include <string_view>
 
 #include <fmt/format.h>
 
 #include "core/errors.h"
+#include "dqn/config_schema.h"
 #include "envs/registry.h"
 #include "nets/param_table.h"
 
@@ -25,27 +31,145 @@ std::string to_string(ShapingKind kind) {
   return "?";
 }
 
-void set_paper_model(NetworkConfig& network, const std::string& model) {
-  network.model = model;
-  if (model == "mlp") {
-    network.basis = Basis::kNone;
-    return;
-  }
-  const std::string digits = model.starts_with("cheb") ? model.substr(4) : "";
-  if (digits.empty() || digits.size() > 2 ||
-      digits.find_first_not_of("0123456789") != std::string::npos) {
-    throw ConfigError("network.model",
-                      fmt::format("unknown model '{}' (use mlp or cheb<N>, e.g. cheb4)", model));
-  }
-  network.basis = Basis::kChebyshev;
-  network.degree = std::stoi(digits);
+std::string to_string(NetworkImplementation implementation) {
+  return implementation == NetworkImplementation::kReference ? "reference" : "fast";
 }
 
 std::string short_env_name(const std::string& env_id) {
-  if (env_id == "CartPole-v1") return "cartpole";
-  if (env_id == "MountainCar-v0") return "mountaincar";
-  if (env_id == "Acrobot-v1") return "acrobot";
-  return env_id;
+  if (std::find(kEnvIds.begin(), kEnvIds.end(), env_id) == kEnvIds.end()) return env_id;
+  // The id without its version, lower case, letters and digits only: MountainCar-v0 ->
+  // mountaincar.
+  std::string out;
+  for (const char ch : std::string_view(env_id).substr(0, env_id.rfind("-v"))) {
+    if (std::isalnum(static_cast<unsigned char>(ch))) {
+      out += static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+    }
+  }
+  return out;
+}
+
+namespace {
+
+// The networks a label can name: a family, then N (network.degree) where the family has one,
+// then optionally "_" and anything. First match wins, so longer names come first.
+struct ModelFamily {
+  std::string_view name;
+  Basis basis;
+  bool normalize_input;
+  bool match_chebyshev_parameters;
+  bool has_degree;
+};
+
+constexpr std::array<ModelFamily, 7> kModelFamilies = {{
+    {"mlp_norm_wide", Basis::kNone, true, true, true},
+    {"mlp_norm", Basis::kNone, true, false, false},
+    {"mlp_wide", Basis::kNone, false, true, true},
+    {"mlp", Basis::kNone, false, false, false},
+    {"fourier_coupled", Basis::kFourierCoupled, false, false, true},
+    {"fourier", Basis::kFourier, false, false, true},
+    {"cheb", Basis::kChebyshev, false, false, true},
+}};
+
+constexpr std::string_view kLabelGrammar =
+    "mlp, mlp_norm, mlp_wide[N], mlp_norm_wide[N], cheb[N], fourier[N] or fourier_coupled[N], "
+    "optionally followed by _<anything>";
+
+// What a label says about the network: nothing (a free label such as "baseline"), a family
+// (with a degree or not), or a problem (it begins like a family name but is not one).
+struct LabelClaim {
+  const ModelFamily* family = nullptr;  // nullptr: a free label
+  std::optional<int> degree;
+  std::string problem;
+};
+
+std::string lower(std::string_view s) {
+  std::string out(s);
+  for (char& ch : out) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  return out;
+}
+
+LabelClaim parse_label(const std::string& label) {
+  const std::string low = lower(label);
+  for (const ModelFamily& f : kModelFamilies) {
+    if (!low.starts_with(f.name)) continue;
+    LabelClaim claim{.family = &f};
+    const auto malformed = [&](const std::string& why) {
+      claim.problem = fmt::format(
+          "'{}' begins like a derived label but {}; a label beginning with mlp, cheb or fourier "
+          "must be {}",
+          label, why, kLabelGrammar);
+      return claim;
+    };
+    if (low != label) return malformed(fmt::format("is not lower case ('{}')", low));
+    const std::string rest = label.substr(f.name.size());
+    const std::size_t digits = std::min(rest.find_first_not_of("0123456789"), rest.size());
+    const std::string tail = rest.substr(digits);
+    if (!tail.empty() && tail.front() != '_') {
+      return malformed(fmt::format("'{}' does not follow {}[N]", tail, f.name));
+    }
+    if (digits > 0) {
+      if (!f.has_degree) return malformed(fmt::format("{} has no degree", f.name));
+      if (digits > 2) return malformed("its degree has more than two digits");
+      claim.degree = std::stoi(rest.substr(0, digits));
+    }
+    return claim;
+  }
+  return {};
+}
+
+// The family a network belongs to (basis, and for basis none its two control flags).
+const ModelFamily& family_of(const NetworkConfig& n) {
+  for (const ModelFamily& f : kModelFamilies) {
+    if (f.basis != n.basis) continue;
+    if (n.basis != Basis::kNone) return f;
+    if (f.normalize_input == n.normalize_input &&
+        f.match_chebyshev_parameters == n.match_chebyshev_parameters) {
+      return f;
+    }
+  }
+  return kModelFamilies[3];  // unreachable: every combination has a family
+}
+
+}  // namespace
+
+std::string derived_model_label(const NetworkConfig& network) {
+  const ModelFamily& f = family_of(network);
+  return f.has_degree ? fmt::format("{}{}", f.name, network.degree) : std::string(f.name);
+}
+
+std::string model_label(const NetworkConfig& network) {
+  return network.model.empty() ? derived_model_label(network) : network.model;
+}
+
+std::string model_label_problem(const NetworkConfig& network, const std::string& label) {
+  const LabelClaim claim = parse_label(label);
+  if (!claim.problem.empty()) return claim.problem;
+  if (claim.family == nullptr) return "";
+  const ModelFamily& f = family_of(network);
+  const bool same_family = claim.family == &f;
+  if (same_family && (!claim.degree || *claim.degree == network.degree)) return "";
+  std::string what = fmt::format("basis {}", to_string(network.basis));
+  if (network.normalize_input) what += ", normalize_input";
+  if (network.match_chebyshev_parameters) what += ", match_chebyshev_parameters";
+  if (f.has_degree || claim.degree) what += fmt::format(", degree {}", network.degree);
+  return fmt::format(
+      "'{}' names another network than this one ({}: {}); leave network.model unset to use the "
+      "derived label, or give one that matches",
+      label, what, derived_model_label(network));
+}
+
+void apply_model_label(NetworkConfig& network, const std::string& label) {
+  const LabelClaim claim = parse_label(label);
+  if (!claim.problem.empty()) throw ConfigError("network.model", claim.problem);
+  if (claim.family == nullptr) {
+    throw ConfigError("network.model",
+                      fmt::format("'{}' names no network (use {})", label, kLabelGrammar));
+  }
+  network.basis = claim.family->basis;
+  network.normalize_input = claim.family->normalize_input;
+  network.match_chebyshev_parameters = claim.family->match_chebyshev_parameters;
+  if (claim.degree) network.degree = *claim.degree;
+  network.model = label;
 }
 
 std::string resolved_run_name(const RunConfig& c) {
@@ -59,7 +183,7 @@ std::string resolved_run_name(const RunConfig& c) {
         if (key == "env") {
           out += short_env_name(c.env);
         } else if (key == "model") {
-          out += c.network.model;
+          out += model_label(c.network);
         } else if (key == "seed") {
           out += std::to_string(c.seed);
         } else {
@@ -78,18 +202,18 @@ std::string resolved_run_name(const RunConfig& c) {
 
 NormalizerConfig default_normalizer(const std::string& env_id) {
   constexpr double pi = std::numbers::pi;
-  if (env_id == "CartPole-v1") {
+  if (env_id == CartPole::kSpec.id) {
     // x and theta: the termination thresholds (2.4, 12 degrees), which the state leaves by at
     // most one step; velocities are unbounded in Gymnasium: chosen scales, clamped beyond
     // (the same as ../shared/bench's reference; docs/networks.md gives the clamp rates).
     const double theta = CartPole::kThetaThreshold;
     return {{-2.4, -3.0, -theta, -3.5}, {2.4, 3.0, theta, 3.5}};
   }
-  if (env_id == "MountainCar-v0") {  // Gymnasium's exact observation bounds
+  if (env_id == MountainCar::kSpec.id) {  // Gymnasium's exact observation bounds
     return {{MountainCar::kMinPosition, -MountainCar::kMaxSpeed},
             {MountainCar::kMaxPosition, MountainCar::kMaxSpeed}};
   }
-  if (env_id == "Acrobot-v1") {  // exact: cos/sin in [-1, 1], velocities clipped to 4pi / 9pi
+  if (env_id == Acrobot::kSpec.id) {  // exact: cos/sin in [-1, 1], velocities clipped to 4pi / 9pi
     return {{-1, -1, -1, -1, -4 * pi, -9 * pi}, {1, 1, 1, 1, 4 * pi, 9 * pi}};
   }
   throw_unknown_env(env_id);
@@ -106,6 +230,10 @@ RunConfig default_run_config(const std::string& env_id) {
   return c;
 }
 
+bool env_has_height(const std::string& env_id) {
+  return visit_env(env_id, []<Environment E>() { return HasHeight<E>; });
+}
+
 namespace {
 
 [[noreturn]] void bad(const std::string& key, const std::string& problem) {
@@ -117,104 +245,67 @@ void require(bool ok, const std::string& key, const std::string& what, T got) {
   if (!ok) bad(key, fmt::format("{} (got {})", what, got));
 }
 
-bool env_has_height(const std::string& env_id) {
-  return env_id == "Acrobot-v1" || env_id == "MountainCar-v0";
+// A key path named by a rule, checked against the schema (a section: its first key's prefix).
+const std::string& key(std::string_view path) { return config_key(path).path; }
+
+std::string section(std::string_view path) {
+  if (!is_config_section(path)) throw std::logic_error(fmt::format("no section '{}'", path));
+  return std::string(path);
 }
 
 }  // namespace
 
 void validate(const RunConfig& c) {
-  if (std::find(kEnvIds.begin(), kEnvIds.end(), c.env) == kEnvIds.end()) {
-    bad("env", fmt::format("unknown environment '{}' (known: CartPole-v1, MountainCar-v0, "
-                           "Acrobot-v1)",
-                           c.env));
+  // Each key on its own: its type's range, its range, list lengths, choices (env: the registry).
+  for (const ConfigKey& k : config_keys()) {
+    if (const auto p = check_key_value(k, k.get(c))) bad(p->key, p->problem);
   }
   const EnvSpec& spec = env_spec(c.env);
-  require(!c.run_name.empty(), "run_name", "must not be empty", "''");
-  require(c.run_name.find("..") == std::string::npos && c.run_name.front() != '/', "run_name",
-          "must be a relative path without '..'", c.run_name);
   resolved_run_name(c);  // throws on an unknown placeholder
-  require(!c.out_dir.empty(), "out_dir", "must not be empty", "''");
 
+  // The rules that relate keys.
   const auto& n = c.network;
-  require(n.degree >= 0 && n.degree <= 64, "network.degree", "must be in [0, 64]", n.degree);
-  require(!n.hidden.empty(), "network.hidden", "needs at least one hidden layer", "[]");
-  for (std::size_t i = 0; i < n.hidden.size(); ++i) {
-    require(n.hidden[i] >= 1, fmt::format("network.hidden[{}]", i), "must be >= 1", n.hidden[i]);
-  }
-  require(n.activation == "relu", "network.activation", "only 'relu' is supported", n.activation);
-  require(!(n.normalize_input && n.basis != Basis::kNone), "network.normalize_input",
+  require(!(n.normalize_input && n.basis != Basis::kNone), key("network.normalize_input"),
           "only applies to basis none (the other bases always normalise)", "true");
   require(!n.match_chebyshev_parameters || n.basis == Basis::kNone,
-          "network.match_chebyshev_parameters", "only applies to basis none", "true");
-  require(!n.model.empty(), "network.model", "must not be empty", "''");
+          key("network.match_chebyshev_parameters"), "only applies to basis none", "true");
+  if (!n.model.empty()) {
+    const std::string problem = model_label_problem(n, n.model);
+    if (!problem.empty()) bad(key("network.model"), problem);
+  }
   if (n.basis == Basis::kFourierCoupled) {
     const int64_t features = basis_feature_count(n.basis, spec.obs_dim, n.degree);
-    require(features <= kMaxCoupledFourierFeatures, "network.degree",
+    require(features <= kMaxCoupledFourierFeatures, key("network.degree"),
             fmt::format("fourier_coupled on {}'s {} dimensions has (degree + 1)^{} features; at "
                         "most {} are allowed (use a lower degree or basis fourier)",
                         c.env, spec.obs_dim, spec.obs_dim, kMaxCoupledFourierFeatures),
             n.degree);
   }
 
-  const bool needs_bounds = n.basis != Basis::kNone || n.normalize_input;
   const auto& nm = c.normalizer;
   const auto d = static_cast<std::size_t>(spec.obs_dim);
-  require(nm.low.size() == d, "normalizer.low", fmt::format("needs {} values for {}", d, c.env),
-          nm.low.size());
-  require(nm.high.size() == d, "normalizer.high", fmt::format("needs {} values for {}", d, c.env),
-          nm.high.size());
-  for (std::size_t i = 0; i < d && needs_bounds; ++i) {
-    require(std::isfinite(nm.low[i]) && std::isfinite(nm.high[i]) && nm.low[i] < nm.high[i],
-            fmt::format("normalizer[{}]", i), "needs finite low < high",
-            fmt::format("[{}, {}]", nm.low[i], nm.high[i]));
+  require(nm.low.size() == d, key("normalizer.low"),
+          fmt::format("needs {} values for {}", d, c.env), nm.low.size());
+  require(nm.high.size() == d, key("normalizer.high"),
+          fmt::format("needs {} values for {}", d, c.env), nm.high.size());
+  if (n.basis != Basis::kNone || n.normalize_input) {
+    for (std::size_t i = 0; i < d; ++i) {
+      require(nm.low[i] < nm.high[i], fmt::format("{}[{}]", key("normalizer.high"), i),
+              fmt::format("must be above {}[{}]", key("normalizer.low"), i),
+              fmt::format("low {}, high {}", nm.low[i], nm.high[i]));
+    }
   }
 
   const auto& q = c.dqn;
-  require(q.gamma > 0 && q.gamma <= 1, "dqn.gamma", "must be in (0, 1]", q.gamma);
-  require(q.learning_rate > 0 && std::isfinite(q.learning_rate), "dqn.learning_rate", "must be > 0",
-          q.learning_rate);
-  require(q.adam_beta1 >= 0 && q.adam_beta1 < 1, "dqn.adam_beta1", "must be in [0, 1)",
-          q.adam_beta1);
-  require(q.adam_beta2 >= 0 && q.adam_beta2 < 1, "dqn.adam_beta2", "must be in [0, 1)",
-          q.adam_beta2);
-  require(q.adam_eps > 0, "dqn.adam_eps", "must be > 0", q.adam_eps);
-  require(q.replay_capacity >= 1, "dqn.replay_capacity", "must be >= 1", q.replay_capacity);
-  require(q.batch_size >= 1, "dqn.batch_size", "must be >= 1", q.batch_size);
-  require(q.batch_size <= q.replay_capacity, "dqn.batch_size",
-          fmt::format("must be <= dqn.replay_capacity ({})", q.replay_capacity), q.batch_size);
-  require(q.target_update_every >= 1, "dqn.target_update_every", "must be >= 1",
-          q.target_update_every);
-  require(q.learning_starts >= 0, "dqn.learning_starts", "must be >= 0", q.learning_starts);
-  require(q.train_every >= 1, "dqn.train_every", "must be >= 1", q.train_every);
-  require(q.huber_delta > 0, "dqn.huber_delta", "must be > 0", q.huber_delta);
-  require(q.max_grad_norm >= 0, "dqn.max_grad_norm", "must be >= 0 (0 = off)", q.max_grad_norm);
-
-  const auto& e = c.exploration;
-  require(e.epsilon_start >= 0 && e.epsilon_start <= 1, "exploration.epsilon_start",
-          "must be in [0, 1]", e.epsilon_start);
-  require(e.epsilon_end >= 0 && e.epsilon_end <= 1, "exploration.epsilon_end", "must be in [0, 1]",
-          e.epsilon_end);
-  require(e.decay_steps >= 0, "exploration.decay_steps", "must be >= 0", e.decay_steps);
-
-  require(c.budget.episodes >= 0, "budget.episodes", "must be >= 0", c.budget.episodes);
-  require(c.budget.steps >= 0, "budget.steps", "must be >= 0", c.budget.steps);
-  require(c.budget.episodes > 0 || c.budget.steps > 0, "budget",
-          "set budget.episodes or budget.steps (or both) > 0", "both 0");
-  require(c.evaluation.every_episodes >= 0, "evaluation.every_episodes", "must be >= 0",
-          c.evaluation.every_episodes);
-  require(c.evaluation.episodes >= 0, "evaluation.episodes", "must be >= 0", c.evaluation.episodes);
-  require(c.checkpoint.every_episodes >= 0, "checkpoint.every_episodes", "must be >= 0",
-          c.checkpoint.every_episodes);
+  require(q.batch_size <= q.replay_capacity, key("dqn.batch_size"),
+          fmt::format("must be <= {} ({})", key("dqn.replay_capacity"), q.replay_capacity),
+          q.batch_size);
+  require(c.budget.episodes > 0 || c.budget.steps > 0, section("budget"),
+          fmt::format("set {} or {} (or both) > 0", key("budget.episodes"), key("budget.steps")),
+          "both 0");
   require(c.reward_shaping.kind == ShapingKind::kNone || env_has_height(c.env),
-          "reward_shaping.kind", fmt::format("{} has no height to shape with", c.env),
+          key("reward_shaping.kind"), fmt::format("{} has no height to shape with", c.env),
           to_string(c.reward_shaping.kind));
-  require(std::isfinite(c.reward_shaping.coef), "reward_shaping.coef", "must be finite",
-          c.reward_shaping.coef);
-  require(std::isfinite(c.solve.threshold), "solve.threshold", "must be finite", c.solve.threshold);
-  require(c.solve.window >= 1, "solve.window", "must be >= 1", c.solve.window);
-  require(c.score_window >= 1, "score_window", "must be >= 1", c.score_window);
-  require(c.threads >= 1, "threads", "must be >= 1", c.threads);
 }
 
 }  // namespace chdqn

@@ -1,6 +1,8 @@
 // RunConfig: everything one training run needs, as plain typed structs with documented
 // defaults. YAML is parsed into these once, at the edge (src/config/); the trainer never sees
-// YAML. docs/configuration.md documents every key (the key path is the field path).
+// YAML. Every key (path, type, range, one-line doc) is declared once, in config_schema.cpp;
+// the parser, the resolved config.yaml, the fingerprint, --set and docs/configuration.md's
+// table all come from that table (the key path is the field path).
 #pragma once
 
 #include <cstdint>
@@ -11,8 +13,13 @@
 
 namespace chdqn {
 
+// reference: per-layer torch::nn modules and the autograd ChebyshevLayer (the code every result
+// before config_version 2 was made with); fast: the fused implementation.
+enum class NetworkImplementation { kReference, kFast };
+
 struct NetworkConfig {
-  std::string model = "mlp";                // label used in run names and reports (mlp, cheb4, ...)
+  std::string model;                        // label in run names and reports; empty: derived
+                                            //   from the network (model_label below)
   Basis basis = Basis::kNone;               // none | chebyshev | fourier | fourier_coupled
   int degree = 4;                           // N of the basis (chebyshev: features T0..TN)
   std::vector<int> hidden = {64, 64};       // hidden layer widths (ReLU after each)
@@ -21,6 +28,7 @@ struct NetworkConfig {
   bool match_chebyshev_parameters = false;  // basis none: widen the hidden layers to the
                                             //   parameter count of the Ch-DQN of `degree`
                                             //   (the mlp_wide control)
+  NetworkImplementation implementation = NetworkImplementation::kFast;
 
   bool operator==(const NetworkConfig&) const = default;
 };
@@ -118,15 +126,34 @@ struct RunConfig {
   bool operator==(const RunConfig&) const = default;
 };
 
+// The version of the config file format this build writes (config.yaml's `config_version`).
+// Version 1 (no config_version key) is read and migrated (docs/configuration.md, "Versions").
+inline constexpr int kConfigVersion = 2;
+
 std::string to_string(LossKind kind);
 std::string to_string(ShapingKind kind);
+std::string to_string(NetworkImplementation implementation);
 
-// Short env names used in run folders: CartPole-v1 -> cartpole.
+// Short env names used in run folders, from the registry's ids: CartPole-v1 -> cartpole.
 std::string short_env_name(const std::string& env_id);
 
-// Sets network.{model, basis, degree} for one of the paper's model names: "mlp" (no basis) or
-// "cheb<N>" (Chebyshev of degree N). Throws ConfigError("network.model", ...) for anything else.
-void set_paper_model(NetworkConfig& network, const std::string& model);
+// The model label (docs/configuration.md, "Model labels"): a network that does not name one
+// is labelled by what it is -
+//   mlp, mlp_norm (normalize_input), mlp_wide<N> (match_chebyshev_parameters),
+//   mlp_norm_wide<N>, cheb<N>, fourier<N>, fourier_coupled<N>   (N = network.degree).
+std::string derived_model_label(const NetworkConfig& network);
+
+// network.model if set, else derived_model_label.
+std::string model_label(const NetworkConfig& network);
+
+// Why `label` contradicts `network` (a label beginning with mlp, cheb or fourier names a
+// network: family, optional degree, optional _suffix / -suffix), or "" if it does not.
+std::string model_label_problem(const NetworkConfig& network, const std::string& label);
+
+// Sets the network a label names (basis, normalize_input, match_chebyshev_parameters and, when
+// the label has one, the degree) and network.model to it: apply_model_label(n, "cheb6").
+// Throws ConfigError("network.model", ...) for a label that names no network.
+void apply_model_label(NetworkConfig& network, const std::string& label);
 
 // run_name with {env}, {model} and {seed} substituted.
 std::string resolved_run_name(const RunConfig& config);
@@ -137,7 +164,11 @@ RunConfig default_run_config(const std::string& env_id);
 // The per-env default normaliser bounds (docs/networks.md justifies each).
 NormalizerConfig default_normalizer(const std::string& env_id);
 
-// Checks every value; throws ConfigError naming the key path and the problem.
+// Checks every value: each key against its range in the schema, then the rules that relate
+// keys; throws ConfigError naming the key path and the problem.
 void validate(const RunConfig& config);
+
+// Whether an environment has a height (reward shaping needs one).
+bool env_has_height(const std::string& env_id);
 
 }  // namespace chdqn

@@ -1,4 +1,4 @@
-# expect: normalizer[1]: needs finite low < high
+# expect: normalizer.high[1]: must be above normalizer.low[1] (got low 1, high -1)
 env: CartPole-v1
 budget: {episodes: 10}
 network: {basis: chebyshev}

@@ -1,0 +1,4 @@
+# expect: network.hidden: needs 1 to 16 values (got 17)
+env: CartPole-v1
+budget: {episodes: 10}
+network: {hidden: [8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8, 8]}
