@@ -207,7 +207,7 @@ TEST_CASE("files larger than a config can be are refused before they are parsed"
   }
   CHECK_THROWS_WITH(load_run_config(path),
                     Catch::Contains(path + ": 7800040 bytes; a config or sweep file is at most "
-                                           "1048576 bytes"));
+                                           "262144 bytes"));
 }
 
 TEST_CASE(

@@ -152,6 +152,11 @@ void apply_set(YAML::Node& root, const KeyOverride& o, TreeSource& src) {
   for (const auto& p : split_key_path(key)) {
     if (p.empty()) throw ConfigError(key, "empty component in the key path", o.file, o.line);
   }
+  if (value.size() > kMaxYamlBytes) {
+    throw ConfigError(
+        key, fmt::format("a value of {} bytes; at most {} are read", value.size(), kMaxYamlBytes),
+        o.file.substr(0, 60) + "...", o.line);
+  }
   YAML::Node parsed;
   try {
     parsed = YAML::Load(value);

@@ -16,8 +16,9 @@
 namespace chdqn {
 
 // A config or sweep file larger than this is refused before it is parsed (yaml-cpp spends a
-// few hundred bytes per node: a 2.6-million-entry list would take about a gigabyte).
-inline constexpr std::size_t kMaxYamlBytes = 1 << 20;
+// few hundred bytes per node: 256 KiB of YAML can take 80 MB, a 2.6-million-entry list
+// gigabytes).
+inline constexpr std::size_t kMaxYamlBytes = 256 << 10;
 
 // An override and where it came from: `--set dqn.gamma=0.9`, or a sweep file's line.
 struct KeyOverride {

@@ -16,8 +16,9 @@ namespace {
 
 // The key path and its field in one: CHDQN_KEY(dqn.gamma) is "dqn.gamma" and an accessor of
 // RunConfig::dqn.gamma, so a key's path cannot drift from its field.
-#define CHDQN_KEY(path) \
-#path, [](auto& c) -> auto& { return c.path; }
+// clang-format off
+#define CHDQN_KEY(path) #path, [](auto& c) -> auto& { return c.path; }
+// clang-format on
 
 template <class Ref>
 using field_t = std::remove_cvref_t<decltype(std::declval<Ref>()(std::declval<RunConfig&>()))>;
