@@ -37,6 +37,7 @@ add_library(chdqn_core STATIC
   dqn/config.cpp
   dqn/resources.cpp
   dqn/network_options.cpp
+  dqn/config_schema.cpp
   dqn/flat_adam.cpp
   dqn/replay.cpp
   dqn/checkpoint.cpp
@@ -69,7 +70,8 @@ add_executable(chdqn
   cli/cmd_params.cpp
   cli/cmd_train.cpp
   cli/cmd_sweep.cpp
-  cli/cmd_bench.cpp)
+  cli/cmd_bench.cpp
+  cli/cmd_config.cpp)
 target_link_libraries(chdqn PRIVATE chdqn_core chdqn_config chdqn_envs chdqn_version CLI11::CLI11
                                     spdlog::spdlog nlohmann_json::nlohmann_json chdqn_options)
 set_target_properties(chdqn PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

@@ -56,9 +56,12 @@ int run_train(const TrainArgs& a) {
     if (a.resume && a.overwrite) {
       throw ConfigError("--overwrite", "cannot be combined with --resume");
     }
-    std::vector<std::string> sets = a.sets;
-    if (!a.out.empty()) sets.push_back("out_dir=" + a.out);
-    const RunConfig base = load_run_config(a.config, sets);
+    // Errors name the argument that caused them: "--set dqn.gamma=2: dqn.gamma: ...".
+    std::vector<KeyOverride> overrides = command_line_overrides(a.sets);
+    if (!a.out.empty()) overrides.push_back(text_override("out_dir", a.out, "--out " + a.out));
+    LoadedConfig loaded = read_run_config(a.config, overrides);
+    for (const auto& w : loaded.warnings) spdlog::warn("{}", w);  // a migrated config_version
+    const RunConfig base = std::move(loaded.config);
     const std::vector<uint64_t> seeds =
         a.seeds.empty() ? std::vector<uint64_t>{base.seed} : parse_seeds(a.seeds, "--seeds", false);
     if (seeds.size() > 1 && base.run_name.find("{seed}") == std::string::npos) {

@@ -68,7 +68,8 @@ class Dqn final : public Population {
   bool active(int64_t k) const override { return agents_[k].active; }
   void stop(int64_t k) override { agents_[k].active = false; }
   PopulationFacts facts() const override;
-  std::vector<double> evaluate(int64_t k, int episodes, Rng& rng) override;
+  std::vector<std::vector<double>> evaluate(const std::vector<int64_t>& which, int episodes,
+                                            std::vector<Rng*> rngs) override;
   void save_model(int64_t k, const std::filesystem::path& file) override;
   void visit_state(int64_t k, StateIO& io) override;
 
@@ -87,6 +88,14 @@ class Dqn final : public Population {
     bool active = true;
   };
 
+  // An environment of the config's (Pendulum: with its torque levels as the actions).
+  Env make_env() const {
+    if constexpr (std::is_constructible_v<Env, std::vector<double>>) {
+      return Env(config_.pendulum.torque_levels);
+    } else {
+      return Env{};
+    }
+  }
   double shaping(double height_before, double height_after, bool terminated) const;
   void reset(int64_t k);
   // phi of the given members' obs into their phi_next (elementwise: a member gets the same
@@ -119,8 +128,8 @@ Dqn<Env>::Dqn(const RunConfig& config, const std::vector<uint64_t>& seeds)
   std::vector<uint64_t> init_seeds;
   for (const uint64_t seed : seeds) {
     init_seeds.push_back(Rng(seed, Stream::kNetworkInit).next());
-    agents_.push_back(Agent{.env = Env{},
-                            .eval_env = Env{},
+    agents_.push_back(Agent{.env = make_env(),
+                            .eval_env = make_env(),
                             .reset_rng = Rng(seed, Stream::kEnvReset),
                             .explore_rng = Rng(seed, Stream::kExploration)});
     replay_rngs_.emplace_back(seed, Stream::kReplay);
@@ -343,5 +352,6 @@ void Dqn<Env>::adopt_features(const std::vector<int64_t>& which) {
 extern template class Dqn<CartPole>;
 extern template class Dqn<MountainCar>;
 extern template class Dqn<Acrobot>;
+extern template class Dqn<Pendulum>;
 
 }  // namespace chdqn

@@ -1,5 +1,7 @@
 #include "dqn/network_options.h"
 
+#include <algorithm>
+
 #include <torch/torch.h>
 
 #include "dqn/resources.h"
@@ -8,7 +10,10 @@
 namespace chdqn {
 
 QNetworkOptions network_options(const RunConfig& c, const EnvSpec& spec, int64_t population) {
-  QNetworkOptions o(spec.obs_dim, spec.num_actions);
+  // Registered environments may choose their actions in the config (Pendulum's torque levels);
+  // tests' hand-made environments have their spec's count.
+  const bool registered = std::find(kEnvIds.begin(), kEnvIds.end(), spec.id) != kEnvIds.end();
+  QNetworkOptions o(spec.obs_dim, registered ? num_actions(c) : spec.num_actions);
   o.hidden(hidden_sizes(c))
       .basis(c.network.basis)
       .degree(c.network.degree)

@@ -26,6 +26,7 @@ namespace fs = std::filesystem;
 template class Dqn<CartPole>;
 template class Dqn<MountainCar>;
 template class Dqn<Acrobot>;
+template class Dqn<Pendulum>;
 
 bool TrainResult::interrupted() const {
   return std::any_of(members.begin(), members.end(),
