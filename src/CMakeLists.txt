@@ -37,6 +37,7 @@ add_library(chdqn_core STATIC
   dqn/config.cpp
   dqn/resources.cpp
   dqn/network_options.cpp
+  dqn/config_schema.cpp
   dqn/flat_adam.cpp
   dqn/replay.cpp
   dqn/checkpoint.cpp
@@ -56,7 +57,8 @@ target_precompile_headers(chdqn_core PRIVATE <torch/torch.h>)
 add_library(chdqn_config STATIC
   config/yaml_tree.cpp
   config/yaml_config.cpp
-  config/sweep.cpp)
+  config/sweep.cpp
+  config/sweep_progress.cpp)
 target_include_directories(chdqn_config PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(chdqn_config PUBLIC chdqn_core yaml-cpp fmt::fmt
                                    PRIVATE nlohmann_json::nlohmann_json chdqn_options)
@@ -68,7 +70,8 @@ add_executable(chdqn
   cli/cmd_params.cpp
   cli/cmd_train.cpp
   cli/cmd_sweep.cpp
-  cli/cmd_bench.cpp)
+  cli/cmd_bench.cpp
+  cli/cmd_config.cpp)
 target_link_libraries(chdqn PRIVATE chdqn_core chdqn_config chdqn_envs chdqn_version CLI11::CLI11
                                     spdlog::spdlog nlohmann_json::nlohmann_json chdqn_options)
 set_target_properties(chdqn PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

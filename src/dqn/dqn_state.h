@@ -83,28 +83,43 @@ void Dqn<Env>::visit_state(int64_t k, StateIO& io) {
   }
 }
 
+// Greedy evaluation of several members at once, in lockstep: one forward pass per step serves
+// them all (a member's Q-values do not depend on the other rows of the batch), each member on
+// its own evaluation environment with resets from its own stream, episode after episode.
 template <Environment Env>
-std::vector<double> Dqn<Env>::evaluate(int64_t k, int episodes, Rng& rng) {
+std::vector<std::vector<double>> Dqn<Env>::evaluate(const std::vector<int64_t>& which,
+                                                    int episodes, std::vector<Rng*> rngs) {
   torch::InferenceMode guard;
-  Agent& m = agents_[k];
-  torch::Tensor obs = torch::zeros({1, 1, kObsDim});
-  torch::Tensor phi_in = torch::zeros({k_, 1, replay_.feature_dim()});
-  std::vector<double> returns;
-  for (int i = 0; i < episodes; ++i) {
-    auto o = m.eval_env.reset(rng);
-    double ret = 0;
-    for (;;) {
-      std::copy_n(o.begin(), kObsDim, obs.data_ptr<float>());
-      phi_in[k].copy_(policy_->features(obs)[0]);
-      const torch::Tensor q = policy_->head(phi_in);  // [K, 1, A]
-      const int64_t a = q.size(2);
-      const float* qv = q.data_ptr<float>() + k * a;
-      const auto r = m.eval_env.step(static_cast<int>(std::max_element(qv, qv + a) - qv));
-      ret += r.reward;
-      o = r.obs;
-      if (r.terminated || r.truncated) break;
+  const auto n = which.size();
+  std::vector<std::vector<double>> returns(n);
+  std::vector<typename Env::Obs> obs(n);
+  std::vector<double> ret(n, 0.0);
+  for (std::size_t i = 0; i < n; ++i) obs[i] = agents_[which[i]].eval_env.reset(*rngs[i]);
+  torch::Tensor obs_in = torch::zeros({k_, 1, kObsDim});
+  std::size_t running = episodes > 0 ? n : 0;
+  while (running > 0) {
+    float* o = obs_in.data_ptr<float>();
+    for (std::size_t i = 0; i < n; ++i) std::copy_n(obs[i].begin(), kObsDim, o + which[i] * kObsDim);
+    const torch::Tensor q = policy_->head(policy_->features(obs_in));  // [K, 1, A]
+    const int64_t a = q.size(2);
+    const float* qv = q.data_ptr<float>();
+    for (std::size_t i = 0; i < n; ++i) {
+      if (static_cast<int>(returns[i].size()) == episodes) continue;
+      Env& env = agents_[which[i]].eval_env;
+      const float* row = qv + which[i] * a;
+      const auto r = env.step(static_cast<int>(std::max_element(row, row + a) - row));
+      ret[i] += r.reward;
+      obs[i] = r.obs;
+      if (r.terminated || r.truncated) {
+        returns[i].push_back(ret[i]);
+        ret[i] = 0;
+        if (static_cast<int>(returns[i].size()) == episodes) {
+          --running;
+        } else {
+          obs[i] = env.reset(*rngs[i]);
+        }
+      }
     }
-    returns.push_back(ret);
   }
   return returns;
 }

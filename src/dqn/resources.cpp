@@ -17,7 +17,17 @@ int64_t feature_dim(const RunConfig& config, int64_t obs_dim) {
   return basis_feature_count(config.network.basis, obs_dim, config.network.degree);
 }
 
-int64_t num_actions(const RunConfig& config) { return env_spec(config.env).num_actions; }
+int64_t num_actions(const RunConfig& config) {
+  // Environments whose actions are chosen at construction (Pendulum's torque levels) are built
+  // once to ask them; the others have their spec's count.
+  return visit_env(config.env, [&]<Environment E>() -> int64_t {
+    if constexpr (std::is_constructible_v<E, std::vector<double>>) {
+      return E(config.pendulum.torque_levels).num_actions();
+    } else {
+      return E::kSpec.num_actions;
+    }
+  });
+}
 
 namespace {
 

@@ -133,7 +133,7 @@ bool PopulationRun::episode_ended(int64_t k, const EpisodeEnd& e) {
                                    .wall_s = wall_now() + m.history.wall_s}));
   const auto& ev = c.evaluation;
   if (ev.episodes > 0 && ev.every_episodes > 0 && episode % ev.every_episodes == 0) {
-    evaluate(k, m.eval_rng);
+    evaluate({k}, {&m.eval_rng});
   }
   // Checkpoints follow the episodes of the lead member: the first one still running.
   const auto lead =
@@ -151,40 +151,53 @@ bool PopulationRun::episode_ended(int64_t k, const EpisodeEnd& e) {
 
 void PopulationRun::after_step() {
   const int64_t step = pop_->global_step();
+  // Fixed-step evaluation points: every member due is evaluated at once (members share the
+  // step). Each point has a stream of its own: its start states do not depend on how many
+  // evaluations ran before it, and are the same for every model at that point and seed.
+  std::vector<int64_t> due;
+  std::vector<Rng> point_rngs;
+  for (int64_t k = 0; k < static_cast<int64_t>(members_.size()); ++k) {
+    const Member& m = members_[k];
+    const auto& ev = m.config().evaluation;
+    if (!m.finished && ev.episodes > 0 && ev.every_steps > 0 && step % ev.every_steps == 0) {
+      due.push_back(k);
+      point_rngs.push_back(Rng::substream(m.config().seed, Stream::kEvalPoint, step / ev.every_steps));
+    }
+  }
+  if (!due.empty()) {
+    std::vector<Rng*> rngs;
+    for (auto& r : point_rngs) rngs.push_back(&r);
+    evaluate(due, rngs);
+    for (const int64_t k : due) ++members_[k].history.eval_points;
+  }
   for (int64_t k = 0; k < static_cast<int64_t>(members_.size()); ++k) {
     Member& m = members_[k];
-    if (m.finished) continue;
-    const auto& ev = m.config().evaluation;
-    if (ev.episodes > 0 && ev.every_steps > 0 && step % ev.every_steps == 0) {
-      // Each fixed-step point has a stream of its own: its start states do not depend on how
-      // many evaluations ran before it, and are the same for every model at that point.
-      Rng point_rng = Rng::substream(m.config().seed, Stream::kEvalPoint, step / ev.every_steps);
-      evaluate(k, point_rng);
-      ++m.history.eval_points;
-    }
-    if (m.config().budget.steps > 0 && step >= m.config().budget.steps) {
+    if (!m.finished && m.config().budget.steps > 0 && step >= m.config().budget.steps) {
       finish(k, RunStatus::kCompleted, "");
     }
   }
 }
 
-void PopulationRun::evaluate(int64_t k, Rng& rng) {
-  Member& m = members_[k];
-  const int episodes = m.config().evaluation.episodes;
-  const std::vector<double> returns = pop_->evaluate(k, episodes, rng);
-  const double mean = std::accumulate(returns.begin(), returns.end(), 0.0) / returns.size();
-  double var = 0;
-  for (const double r : returns) var += (r - mean) * (r - mean);
-  m.history.last_eval = mean;
-  m.history.last_eval_step = pop_->global_step();
-  m.eval->row(format_row(EvalRow{.episode = m.history.episodes(),
-                                 .env_steps = pop_->global_step(),
-                                 .mean = mean,
-                                 .std = std::sqrt(var / returns.size()),
-                                 .min = *std::min_element(returns.begin(), returns.end()),
-                                 .max = *std::max_element(returns.begin(), returns.end()),
-                                 .episodes = episodes,
-                                 .wall_s = wall_now() + m.history.wall_s}));
+void PopulationRun::evaluate(const std::vector<int64_t>& which, const std::vector<Rng*>& rngs) {
+  const int episodes = members_.front().config().evaluation.episodes;
+  const auto results = pop_->evaluate(which, episodes, rngs);
+  for (std::size_t i = 0; i < which.size(); ++i) {
+    Member& m = members_[which[i]];
+    const std::vector<double>& returns = results[i];
+    const double mean = std::accumulate(returns.begin(), returns.end(), 0.0) / returns.size();
+    double var = 0;
+    for (const double r : returns) var += (r - mean) * (r - mean);
+    m.history.last_eval = mean;
+    m.history.last_eval_step = pop_->global_step();
+    m.eval->row(format_row(EvalRow{.episode = m.history.episodes(),
+                                   .env_steps = pop_->global_step(),
+                                   .mean = mean,
+                                   .std = std::sqrt(var / returns.size()),
+                                   .min = *std::min_element(returns.begin(), returns.end()),
+                                   .max = *std::max_element(returns.begin(), returns.end()),
+                                   .episodes = episodes,
+                                   .wall_s = wall_now() + m.history.wall_s}));
+  }
 }
 
 void PopulationRun::finish(int64_t k, RunStatus status, const std::string& message) {
@@ -198,7 +211,7 @@ void PopulationRun::finish(int64_t k, RunStatus status, const std::string& messa
   const fs::path& dir = m.prepared.dir;
   if (status == RunStatus::kCompleted && m.config().evaluation.episodes > 0 &&
       m.history.last_eval_step != pop_->global_step()) {
-    evaluate(k, m.eval_rng);  // the final greedy evaluation, unless one ran at this step
+    evaluate({k}, {&m.eval_rng});  // the final greedy evaluation, unless one ran at this step
   }
   if (m.curve) m.curve->sync();
   if (m.eval) m.eval->sync();
@@ -241,7 +254,7 @@ void PopulationRun::write_summary(const Member& m) const {
       .status = to_string(m.status),
       .message = m.message,
       .env = c.env,
-      .model = c.network.model,
+      .model = model_label(c.network),
       .seed = c.seed,
       .episodes = m.history.episodes(),
       .env_steps = m.env_steps,

@@ -85,7 +85,7 @@ class PopulationRun final : private StepObserver {
 
   void open_files(int64_t k);  // CSVs (fresh, or cut back to the checkpoint), config.yaml
   void after_step();           // fixed-step evaluations, step budgets
-  void evaluate(int64_t k, Rng& rng);
+  void evaluate(const std::vector<int64_t>& which, const std::vector<Rng*>& rngs);
   void finish(int64_t k, RunStatus status, const std::string& message);
   void fail_all(const std::string& message);
   void checkpoint_all();
