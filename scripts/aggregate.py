@@ -5,12 +5,14 @@
     /usr/bin/python3 scripts/report.py results/<sweep> --from-aggregates
 
 Writes <sweep>/aggregate/ (or --out):
-  <env>/<model>.csv        one row per run (planned-but-missing runs included): its folder,
+  <env>/<cell>.csv         one row per run (planned-but-missing runs included): its folder,
                            seed, status, why it is excluded (if it is), wall_s and parameters
                            from summary.json, every metric of scripts/metrics.py and, for the
-                           episode counts, whether the run got there at all; `# config <i>:`
-                           lines give the cell's resolved configs (without the seed) as JSON
-  <env>/<model>.curve.csv  what the learning-curve figure draws: per episode, the mean over
+                           episode counts, whether the run got there at all, and its fixed-step
+                           greedy evaluations ("step:mean;..."); `# config <i>:` lines give the
+                           cell's resolved configs (without the seed) as JSON. A cell is a model,
+                           or model@point for each grid point of a tuning sweep
+  <env>/<cell>.curve.csv   what the learning-curve figure draws: per episode, the mean over
                            runs of the trailing moving average (--window episodes) and its 95%
                            bootstrap band (lo, hi), with the number of runs behind it
 
@@ -32,7 +34,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import cells  # noqa: E402
 import metrics as mt  # noqa: E402
 
-FORMAT = 1
+FORMAT = 2   # 2: cell labels with grid points (model@point), fixed-step evaluations
 DIR = "aggregate"
 
 
@@ -50,7 +52,16 @@ def _float(s):
 def columns():
     episode = [m for m, x in mt.METRICS.items() if x.solved is not None]
     return (["run", "env", "model", "seed", "status", "excluded", "config", "wall_s",
-             "parameters"] + list(mt.METRICS) + [f"solved_{m}" for m in episode])
+             "parameters"] + list(mt.METRICS) + [f"solved_{m}" for m in episode] + ["evals"])
+
+
+def _evals_text(evals):
+    """[[env step, eval_mean]] -> "step:mean;step:mean" (shortest round-trip numbers)."""
+    return ";".join(f"{int(s)}:{_num(float(v))}" for s, v in evals)
+
+
+def _evals_of(text):
+    return [[int(s), float(v)] for s, _, v in (p.partition(":") for p in text.split(";"))] if text else []
 
 
 def _cell_paths(out, env, model):
@@ -86,7 +97,7 @@ def write(sweep, out):
                 w.writerow([r.rel, r.env, r.model, r.seed, r.status, r.excluded, config,
                             _num(r.summary.get("wall_s")), _num(r.summary.get("parameters"))]
                            + [_num(r.values[m]) for m in mt.METRICS]
-                           + [int(r.solved[m]) for m in episode])
+                           + [int(r.solved[m]) for m in episode] + [_evals_text(r.evals)])
             _write_text(runs_path, text.getvalue())
             band = sweep.bands.get((env, model))
             text = io.StringIO()
@@ -157,7 +168,8 @@ def read(root, window=20, folder=None):
                     model=d["model"], seed=seed, status=d["status"], excluded=d["excluded"],
                     config=config, summary=summary,
                     values={m: float(d[m]) for m in mt.METRICS},
-                    solved={m: d[f"solved_{m}"] == "1" for m in episode}))
+                    solved={m: d[f"solved_{m}"] == "1" for m in episode},
+                    evals=_evals_of(d["evals"])))
             model = name[:-len(".csv")]
             bands[(env, model)] = _read_band(os.path.join(env_dir, model + ".curve.csv"), window)
     records.sort(key=lambda r: (r.env, r.model, r.seed))

@@ -32,7 +32,7 @@ import metrics as mt  # noqa: E402
 import stats  # noqa: E402
 
 CACHE = ".cell_cache.json"
-FORMAT = 1
+FORMAT = 2   # 2: cell labels with grid points, fixed-step evaluations
 PARALLEL_MIN_RUNS = 500   # below this, worker processes cost more than they save (jobs=None)
 SUMMARY_KEYS = ("wall_s", "parameters")   # the summary.json fields the report reads
 COLUMNS = {"curve.csv": ("episode", "return")}   # the curve columns metrics.py and the checks read
@@ -56,7 +56,7 @@ class Record:
     path: str               # the run folder (the sweep root joined with `rel`)
     rel: str                # relative to the sweep root
     env: str
-    model: str
+    model: str              # the cell label: the model, or "model@point" in a tuning sweep
     seed: int
     status: str             # summary.json's status; "missing" / "partial" when there is none
     excluded: str = ""      # why a finished run's files cannot be trusted (chdqn_results)
@@ -64,6 +64,7 @@ class Record:
     summary: dict = field(default_factory=dict)   # SUMMARY_KEYS only
     values: dict = field(default_factory=dict)    # metric -> value (NaN unless usable)
     solved: dict = field(default_factory=dict)    # episode metric -> reached at all
+    evals: list = field(default_factory=list)     # [[env step, eval_mean]] of fixed-step points
 
     @property
     def usable(self):
@@ -83,7 +84,8 @@ class Sweep:
     cached: int = 0
 
     def groups(self):
-        """{env: {model: [records]}}, models in first-seen order (as chdqn_results.group)."""
+        """{env: {cell label: [records]}}, cells in first-seen order (as chdqn_results.group);
+        a label is the model, or "model@point" for each grid point of a tuning sweep."""
         out = {}
         for r in self.records:
             out.setdefault(r.env, {}).setdefault(r.model, []).append(r)
@@ -91,6 +93,20 @@ class Sweep:
 
 
 # ------------------------------------------------------------------------------- per run
+def label_of(run, root):
+    """The cell label of a run: its model, with its grid point in a tuning sweep."""
+    return cr.cell_label(run.model, cr.grid_point(os.path.relpath(run.path, root)))
+
+
+def fixed_step_evals(run):
+    """[[env step, eval_mean]] of a usable run evaluated at fixed env steps
+    (evaluation.every_steps > 0: the same points in every run of a cell), else []."""
+    every = (run.config.get("evaluation") or {}).get("every_steps") or 0
+    if not run.usable or not every or "env_steps" not in run.evals:
+        return []
+    return [[int(s), float(v)] for s, v in zip(run.evals["env_steps"], run.evals["eval_mean"])]
+
+
 def record_of(run, root):
     """The Record of a loaded chdqn_results.Run."""
     values, solved = {}, {}
@@ -99,10 +115,10 @@ def record_of(run, root):
         if metric.solved is not None:
             solved[name] = bool(metric.solved(run)) if run.usable else False
     return Record(path=run.path, rel=os.path.relpath(run.path, root), env=run.env,
-                  model=run.model, seed=run.seed, status=run.status, excluded=run.excluded,
-                  config=run.config, summary={k: run.summary[k] for k in SUMMARY_KEYS
-                                              if k in run.summary},
-                  values=values, solved=solved)
+                  model=label_of(run, root), seed=run.seed, status=run.status,
+                  excluded=run.excluded, config=run.config,
+                  summary={k: run.summary[k] for k in SUMMARY_KEYS if k in run.summary},
+                  values=values, solved=solved, evals=fixed_step_evals(run))
 
 
 def band(returns, window):
@@ -170,7 +186,7 @@ def _read_dir(task):
     returns = {}
     for r in sorted(runs, key=_sort_key):
         if r.usable:
-            returns.setdefault(f"{r.env}/{r.model}", []).append(r.returns)
+            returns.setdefault(f"{r.env}/{label_of(r, root)}", []).append(r.returns)
     bands = payload["bands"] if payload is not None else {}
     for w in windows:
         if str(w) not in bands:
@@ -189,7 +205,8 @@ def _read_dir(task):
                 config = configs.index(plain)
             recs.append({"name": n, "env": rec.env, "model": rec.model, "seed": rec.seed,
                          "status": rec.status, "excluded": rec.excluded, "config": config,
-                         "summary": rec.summary, "values": rec.values, "solved": rec.solved})
+                         "summary": rec.summary, "values": rec.values, "solved": rec.solved,
+                         "evals": rec.evals})
     out["payload"] = json.dumps({"configs": configs, "runs": recs, "bands": bands})
     if use_cache:
         header = {"format": FORMAT, "code": CODE_VERSION, "key": key,
@@ -219,7 +236,7 @@ def _records(result, root):
         out.append(Record(path=path, rel=os.path.normpath(os.path.join(rel_dir, r["name"])),
                           env=r["env"], model=r["model"], seed=r["seed"], status=r["status"],
                           excluded=r["excluded"], config=config, summary=r["summary"],
-                          values=r["values"], solved=r["solved"]))
+                          values=r["values"], solved=r["solved"], evals=r["evals"]))
     return out
 
 
@@ -258,7 +275,7 @@ def load(root, window=20, jobs=1, cache=True, warn=print):
     found = [r.path for r in records]
     for run in cr.missing_runs(root, found):
         records.append(Record(path=run.path, rel=os.path.relpath(run.path, root), env=run.env,
-                              model=run.model, seed=run.seed, status="missing",
+                              model=label_of(run, root), seed=run.seed, status="missing",
                               values={m: math.nan for m in mt.METRICS},
                               solved={m: False for m, x in mt.METRICS.items() if x.solved}))
     records.sort(key=_sort_key)
@@ -269,9 +286,9 @@ def load(root, window=20, jobs=1, cache=True, warn=print):
 
 
 def _cell_bands(records, results, window):
-    """{(env, model): band}: from the directory that holds all of a cell's usable runs, or,
-    for a cell spread over several directories (grid points of one model), recomputed from
-    the curves of all of them."""
+    """{(env, cell label): band}: from the directory that holds all of a cell's usable runs, or,
+    for a cell spread over several directories, recomputed from the curves of all of them
+    (the grid points of a tuning sweep are cells of their own: one directory each)."""
     where = {}
     for r in records:
         if r.usable:

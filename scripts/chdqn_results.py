@@ -61,6 +61,28 @@ def env_order(labels):
     return [e for e in ENVS if e in labels] + [e for e in labels if e not in ENVS]
 
 
+# ---------------------------------------------------------------------------------- grid points
+def grid_point(rel):
+    """The grid point of a run folder from its path relative to the sweep root: a tuning sweep's
+    folders are <env>/<model>/<point>/seed<k>, the point "key=value[,key=value]" as chdqn sweep
+    plan names it (e.g. "dqn.learning_rate=5.0e-4,exploration.decay_steps=25000"); "" for
+    <env>/<model>/seed<k>."""
+    parts = os.path.normpath(rel).split(os.sep)
+    return parts[2] if len(parts) == 4 and "=" in parts[2] else ""
+
+
+def cell_label(model, point=""):
+    """The label of a report cell: the model, or "model@point" for one grid point of a tuning
+    sweep (the points of a model are separate cells, never pooled)."""
+    return f"{model}@{point}" if point else model
+
+
+def split_label(label):
+    """cell_label's inverse: (model, point)."""
+    model, _, point = str(label).partition("@")
+    return model, point
+
+
 # ----------------------------------------------------------------------------------------- YAML
 class _Loader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):
     """yaml.(C)SafeLoader (libyaml when installed) that also reads exponent floats without a

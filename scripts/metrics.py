@@ -22,8 +22,10 @@ elsewhere), worse than any run that does, so the rank tests keep it):
 
 `MEASURES` gives each kind of claim its metrics: the primary one, the secondaries (a verdict is
 "robust" only if it is the same under all of these) and others shown for sensitivity only. The
-roles follow the v2 protocol of issue 13 (greedy final as the primary final-performance
-metric, the training metrics used so far as secondaries).
+roles are docs/protocol.md's (the v2 protocol of issue 13): performance (greedy final; last 100,
+best 100), efficiency (first greedy solve; training solve) and area (greedy AUC; whole run,
+first greedy solve). A measure may mix directions (area: returns and an episode count): each
+metric is oriented by its own `higher_is_better`.
 """
 
 import math
@@ -149,6 +151,9 @@ MEASURES = {
                     "other": ["last50", "whole_run", "greedy_auc"]},
     "efficiency": {"primary": "first_eval_solve", "secondary": ["solve_episode"],
                    "other": ["greedy_auc"]},
+    # docs/protocol.md (v2): sample efficiency as the area under the greedy curve
+    "area": {"primary": "greedy_auc", "secondary": ["whole_run", "first_eval_solve"],
+             "other": []},
 }
 
 

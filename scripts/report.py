@@ -82,14 +82,46 @@ def fmt_p(p):
     return f"{p:.2g}" if p < 0.001 else f"{p:.3f}"
 
 
+def _point_key(point):
+    """A grid point's sort key: its values as numbers where they are, in key order."""
+    out = []
+    for item in point.split(",") if point else []:
+        key, _, value = item.partition("=")
+        try:
+            out.append((key, float(value), ""))
+        except ValueError:
+            out.append((key, math.inf, value))
+    return tuple(out)
+
+
 def model_order(models):
-    def key(m):
+    """The baseline first, then MLP variants, Ch-DQN by degree, the others; the grid points of a
+    model (model@point) after one another, by their values."""
+    def key(label):
+        m, point = cr.split_label(label)
         if m == BASELINE:
-            return (0, 0, m)
+            return (0, 0, m, _point_key(point))
         digits = "".join(ch for ch in m if ch.isdigit())
         return (1 if m.startswith("mlp") else 2 if m.startswith("cheb") else 3,
-                int(digits) if digits else 0, m)
+                int(digits) if digits else 0, m, _point_key(point))
     return sorted(models, key=key)
+
+
+def has_points(models):
+    """Whether these cells are grid points of a tuning sweep (model@point labels)."""
+    return any(cr.split_label(m)[1] for m in models)
+
+
+def figure_sets(env, models):
+    """[(file tag, title suffix, {line label: cell label})]: one figure per env, or in a
+    tuning sweep one per (env, model) with a line per grid point (96 lines would be no figure)."""
+    if not has_points(models):
+        return [(env, "", {m: m for m in model_order(models)})]
+    out = {}
+    for label in model_order(models):
+        m, point = cr.split_label(label)
+        out.setdefault(m, {})[point or "(no point)"] = label
+    return [(f"{env}_{m}", f", {m} by grid point", lines) for m, lines in out.items()]
 
 
 def count_label(counts):
@@ -239,13 +271,17 @@ def save_figure(fig, ax, stem, key=None):
     return paths
 
 
-def plot_curves(env, models, bands, window, out_dir):
-    """bands: {model: cells.band(...) or None}: mean and band per model, one line each however
-    many seeds stand behind it. Not redrawn when the files already hold this figure."""
-    stem = os.path.join(out_dir, f"curves_{env}")
-    drawn = [(m, bands[m]) for m in model_order(models) if bands.get(m) is not None]
+def plot_curves(env, models, bands, window, out_dir, tag=None, suffix=""):
+    """bands: {line label: cells.band(...) or None} (`models`: the line labels, in order): mean
+    and band per line, one line each however many seeds stand behind it; written to
+    curves_<tag>. Not redrawn when the files already hold this figure."""
+    stem = os.path.join(out_dir, f"curves_{tag or env}")
+    order = list(models) if tag else model_order(models)
+    drawn = [(m, bands[m]) for m in order if bands.get(m) is not None]
     key = figure_key("curves", env, window, *[x for m, b in drawn for x in
                                               (m, b["runs"], b["mean"], b["lo"], b["hi"])])
+    if tag:
+        key = figure_key("curves-set", key, suffix)
     if figure_current(stem, key):
         return [f"{stem}.png", f"{stem}.pdf"]
     import matplotlib
@@ -254,7 +290,7 @@ def plot_curves(env, models, bands, window, out_dir):
 
     fig, ax = plt.subplots(figsize=(7.0, 4.2))
     counts = []
-    for model in model_order(models):
+    for model in order:
         b = bands.get(model)
         if b is None:
             continue
@@ -264,7 +300,7 @@ def plot_curves(env, models, bands, window, out_dir):
         ax.fill_between(x, lo, hi, color=line.get_color(), alpha=0.2, lw=0)
         counts.append(b["runs"])
     seeds = count_label(counts)
-    ax.set_title(f"{cr.env_title(env)}: return per episode, {seeds} seeds per model\n"
+    ax.set_title(f"{cr.env_title(env)}{suffix}: return per episode, {seeds} seeds per model\n"
                  f"mean over seeds, shaded 95% bootstrap CI; trailing moving average over {window} "
                  f"episodes", fontsize=9)
     ax.set_xlabel("episode")
@@ -272,15 +308,19 @@ def plot_curves(env, models, bands, window, out_dir):
     return save_figure(fig, ax, stem, key)
 
 
-def plot_profiles(env, models, scores, out_dir):
-    """Not redrawn when the files already hold this figure."""
-    all_scores = np.concatenate([scores[m][PRIMARY] for m in models])
+def plot_profiles(env, models, scores, out_dir, tag=None, suffix=""):
+    """scores: {line label: {metric: values}} (`models`: the line labels, in order); written to
+    profile_<tag>. Not redrawn when the files already hold this figure."""
+    order = list(models) if tag else model_order(models)
+    all_scores = np.concatenate([scores[m][PRIMARY] for m in order])
     all_scores = all_scores[np.isfinite(all_scores)]
     if not all_scores.size:
         return []
-    stem = os.path.join(out_dir, f"profile_{env}")
-    key = figure_key("profile", env, *[x for m in model_order(models)
+    stem = os.path.join(out_dir, f"profile_{tag or env}")
+    key = figure_key("profile", env, *[x for m in order
                                        for x in (m, np.sort(scores[m][PRIMARY]))])
+    if tag:
+        key = figure_key("profile-set", key, suffix)
     if figure_current(stem, key):
         return [f"{stem}.png", f"{stem}.pdf"]
     import matplotlib
@@ -292,7 +332,7 @@ def plot_profiles(env, models, scores, out_dir):
     taus = np.linspace(lo - pad, hi + pad, 200)
     fig, ax = plt.subplots(figsize=(6.0, 4.0))
     counts = []
-    for model in model_order(models):
+    for model in order:
         s = scores[model][PRIMARY]
         s = s[np.isfinite(s)]
         if not s.size:
@@ -302,11 +342,59 @@ def plot_profiles(env, models, scores, out_dir):
         ax.fill_between(taus, blo, bhi, color=line.get_color(), alpha=0.15, lw=0)
         counts.append(s.size)
     seeds = count_label(counts)
-    ax.set_title(f"{cr.env_title(env)}: performance profile ({seeds} runs per model)",
+    ax.set_title(f"{cr.env_title(env)}{suffix}: performance profile ({seeds} runs per model)",
                  fontsize=9)
     ax.set_xlabel(rf"{mt.METRICS[PRIMARY].title} score $\tau$ "
                   f"({mt.METRICS[PRIMARY].definition})", fontsize=8)
     ax.set_ylabel(r"fraction of runs with score > $\tau$")
+    return save_figure(fig, ax, stem, key)
+
+
+def eval_band(runs):
+    """The greedy-evaluation figure of one cell: at each fixed-step evaluation point that every
+    usable run has, the IQM over runs of eval_mean and its 95% bootstrap CI (stats.iqm_ci, 20,000
+    data-seeded resamples). None if the cell's runs are not evaluated at fixed env steps."""
+    done = [r for r in usable(runs) if r.evals]
+    if not done:
+        return None
+    steps = [s for s, _ in done[0].evals]
+    common = set(steps).intersection(*({s for s, _ in r.evals} for r in done[1:]))
+    steps = [s for s in steps if s in common]
+    if not steps:
+        return None
+    table = np.array([[dict(map(tuple, r.evals))[s] for s in steps] for r in done], dtype=float)
+    cis = [stats.iqm_ci(table[:, i]) for i in range(len(steps))]
+    return {"runs": len(done), "steps": steps, "iqm": [stats.iqm(table[:, i]) for i in range(len(steps))],
+            "lo": [c[0] for c in cis], "hi": [c[1] for c in cis]}
+
+
+def plot_eval_curves(env, lines, bands, episodes, out_dir, tag=None, suffix=""):
+    """Greedy evaluation (epsilon = 0) at fixed env steps: IQM over runs, shaded 95% bootstrap
+    CI, one line per entry of `lines` ({line label: cell label}); written to evals_<tag>.
+    Returns the paths, or [] when no cell has fixed-step evaluations."""
+    drawn = [(name, bands[label]) for name, label in lines.items() if bands.get(label)]
+    if not drawn:
+        return []
+    stem = os.path.join(out_dir, f"evals_{tag or env}")
+    key = figure_key("evals", env, suffix, episodes, *[x for m, b in drawn for x in
+                                                        (m, b["runs"], b["steps"], b["iqm"], b["lo"], b["hi"])])
+    if figure_current(stem, key):
+        return [f"{stem}.png", f"{stem}.pdf"]
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7.0, 4.2))
+    for name, b in drawn:
+        x = np.asarray(b["steps"], dtype=float)
+        line, = ax.plot(x, b["iqm"], label=f"{name} (n={b['runs']})", lw=1.6, marker="o", ms=3)
+        ax.fill_between(x, b["lo"], b["hi"], color=line.get_color(), alpha=0.2, lw=0)
+    seeds = count_label(b["runs"] for _, b in drawn)
+    per = f"{episodes} episodes per point" if episodes else "episodes per point as configured"
+    ax.set_title(f"{cr.env_title(env)}{suffix}: greedy evaluation (epsilon = 0), {seeds} seeds per "
+                 f"model\nIQM over seeds, shaded 95% bootstrap CI; {per}", fontsize=9)
+    ax.set_xlabel("env steps")
+    ax.set_ylabel("greedy return (unshaped)")
     return save_figure(fig, ax, stem, key)
 
 
@@ -503,6 +591,122 @@ def table1(groups, out_dir):
                        "Table 1: hyperparameters used (read from the resolved run configs)")
 
 
+def _config_value(c, get):
+    try:
+        v = get(c)
+    except (KeyError, TypeError):
+        return "?"
+    if isinstance(v, list):
+        return ", ".join(f"{x:g}" if isinstance(x, float) else str(x) for x in v)
+    return f"{v:g}" if isinstance(v, float) else str(v)
+
+
+TABLE1_MODEL_KEYS = [
+    ("learning rate", lambda c: c["dqn"]["learning_rate"]),
+    ("epsilon decay (env steps)", lambda c: c["exploration"]["decay_steps"]),
+    ("basis", lambda c: c["network"]["basis"]),
+    ("N", lambda c: c["network"]["degree"] if c["network"]["basis"] != "none" else "-"),
+    ("normalised input", lambda c: "yes" if c["network"].get("normalize_input") or
+     c["network"]["basis"] != "none" else "no"),
+    ("width matched", lambda c: "yes" if c["network"].get("match_chebyshev_parameters") else "no"),
+    ("hidden", lambda c: "-".join(str(h) for h in c["network"]["hidden"])),
+    ("budget", lambda c: (f"{c['budget']['episodes']} episodes" if c["budget"]["episodes"] else "")
+     + (f"{c['budget']['steps']} steps" if c["budget"]["steps"] else "")),
+    ("greedy evaluation", lambda c: (f"every {c['evaluation']['every_steps']} steps"
+                                     if c["evaluation"].get("every_steps") else
+                                     f"every {c['evaluation']['every_episodes']} episodes")
+     + f", {c['evaluation']['episodes']} episodes"),
+    ("reward shaping", lambda c: c["reward_shaping"]["kind"]),
+]
+
+
+def table1_models(groups, out_dir):
+    """Table 1 per model: each cell's hyperparameters (the tuned ones first), from the resolved
+    config.yaml of its runs (several values joined by " / " if its runs differ)."""
+    header = ["env", "model"] + [k for k, _ in TABLE1_MODEL_KEYS] + ["parameters"]
+    rows = []
+    for e in cr.env_order(groups):
+        for label in model_order(groups[e]):
+            runs = groups[e][label]
+            configs = [r.config for r in runs if r.config]
+            row = [cr.env_title(e), label]
+            for _, get in TABLE1_MODEL_KEYS:
+                values = []
+                for c in configs:
+                    v = _config_value(c, get)
+                    if v not in values:
+                        values.append(v)
+                row.append(" / ".join(values) if values else "-")
+            params = next((r.summary.get("parameters") for r in runs if r.summary.get("parameters")), None)
+            rows.append(row + [params if params is not None else "-"])
+    return write_table(os.path.join(out_dir, "table1_models"), header, rows,
+                       "Table 1 per model: the hyperparameters each model ran with (read from the "
+                       "resolved run configs; learning rate and epsilon decay chosen per model by "
+                       "the tuning sweep where the study has one)",
+                       "Normalised input: the state is mapped to [-1, 1] by the normaliser bounds "
+                       "(every basis model, and mlp_norm). Everything not listed is in the "
+                       "per-env Table 1 above.")
+
+
+def grid_choice(records):
+    """{point: {mean, median, n}} and the point scripts/select_tuned.py would choose for one
+    model's grid points ({point: records}): the highest mean of the primary metric (oriented)
+    over the tuning seeds, a run that is not usable counting as -inf; ties to the higher median,
+    then the lower learning rate, then the shorter decay."""
+    import select_tuned
+    table = {}
+    for point, runs in records.items():
+        sc = np.array([(mt.oriented([r.values[PRIMARY]], PRIMARY)[0] if r.usable else -math.inf)
+                       for r in runs], dtype=float)
+        sc[~np.isfinite(sc)] = -math.inf
+        table[point] = {"mean": float(np.mean(sc)) if np.all(np.isfinite(sc)) else -math.inf,
+                        "median": float(np.median(sc)) if sc.size else -math.inf, "n": int(sc.size),
+                        "done": int(sum(r.usable for r in runs))}
+
+    def rank(p):
+        kv = dict(select_tuned.parse_point(p))
+        ties = tuple(select_tuned.as_number(kv[k]) if k in kv else 0.0 for k in select_tuned.TIE_KEYS)
+        return (-table[p]["mean"], -table[p]["median"]) + ties + (p,)
+    return table, (min(table, key=rank) if table else None)
+
+
+def grid_table(env, models, out_dir):
+    """A tuning sweep's grid for one env: per model, the mean (median) of the primary metric at
+    each grid point over its seeds, the point select_tuned.py's rule chooses in bold."""
+    by_model = {}
+    for label in model_order(models):
+        m, point = cr.split_label(label)
+        by_model.setdefault(m, {})[point] = models[label]
+    points = []
+    for m in by_model:
+        points += [p for p in by_model[m] if p not in points]
+    points.sort(key=_point_key)
+    header = ["model"] + points
+    rows = []
+    for m, cells_ in by_model.items():
+        table, choice = grid_choice(cells_)
+        row = [m]
+        for p in points:
+            t = table.get(p)
+            if t is None:
+                row.append("-")
+                continue
+            text = (f"{fmt(t['mean'])} ({fmt(t['median'])}; {t['done']}/{t['n']})"
+                    if math.isfinite(t["mean"]) else f"not all usable ({t['done']}/{t['n']})")
+            row.append(f"**{text}**" if p == choice else text)
+        rows.append(row)
+    metric = mt.METRICS[PRIMARY]
+    return write_table(os.path.join(out_dir, f"grid_{env}"), header, rows,
+                       f"{cr.env_title(env)}: the tuning grid, mean (median; usable/runs) of "
+                       f"{metric.title} over the tuning seeds per model and grid point; bold: the "
+                       f"point scripts/select_tuned.py chooses",
+                       "Selection rule (docs/protocol.md): the highest mean of the primary metric "
+                       "over the seeds, a run that is not usable scoring as the lowest possible; "
+                       "ties go to the higher median, then the lower learning rate, then the "
+                       "shorter epsilon decay. Points of a model are separate cells in every "
+                       "table of this report: never pooled.")
+
+
 def table2(groups, paper, out_dir):
     header = ["env", "model", "ours", "paper (Table 2)", "check"]
     rows = []
@@ -518,7 +722,23 @@ def table2(groups, paper, out_dir):
 
 
 # ------------------------------------------------------------------------------------ claims
-KINDS = {"better": "better", "no_difference": "equal", "less_std": "better"}
+KINDS = {"better": "better", "no_difference": "equal", "less_std": "better",
+         "matches_or_beats": "better_or_equal"}   # claim kind -> stats.verdict's claim type
+OUT_OF_SAMPLE = "out_of_sample"   # the family id (or `out_of_sample: true`) of held-out claims
+
+
+def margin_of(spec, default=stats.MARGIN):
+    """The TOST margin a claims file or family gives (`margin: [low, high]`), else `default`."""
+    m = spec.get("margin")
+    if m is None:
+        return tuple(default)
+    if not (isinstance(m, (list, tuple)) and len(m) == 2 and 0 <= float(m[0]) < 0.5 < float(m[1]) <= 1):
+        raise SystemExit(f"report.py: margin {m!r} (want [low, high] with low < 0.5 < high)")
+    return (float(m[0]), float(m[1]))
+
+
+def is_out_of_sample(fid, fam):
+    return fid == OUT_OF_SAMPLE or bool(fam.get("out_of_sample"))
 
 
 def claim_scores(kind, metric, x, y):
@@ -545,13 +765,18 @@ def describe(kind, metric, x, y, xl, yl):
     return f"{xl} {fmt(np.mean(x))} vs {yl} {fmt(np.mean(y))}"
 
 
-def judge_families(families, scores):
+def judge_families(families, scores, margin=stats.MARGIN):
     """Every family with a claim this sweep can test: per metric, Holm over the family's
-    claims, then stats.verdict; per claim, robust or not over the primary and secondaries."""
+    claims, then stats.verdict; per claim, robust or not over the primary and secondaries.
+    margin: the claims file's TOST margin; a family's own `margin:` overrides it."""
     out = {}
     for fid, fam in families.items():
         claims = fam.get("claims") or {}
         measure = fam.get("measure", "performance")
+        if measure not in mt.MEASURES:
+            raise SystemExit(f"report.py: family {fid}: measure {measure!r} (want one of "
+                             f"{', '.join(mt.MEASURES)})")
+        fam_margin = margin_of(fam, margin)
         testable = {cid: c for cid, c in claims.items()
                     if c["x"] in scores.get(c["env"], {}) and c["y"] in scores.get(c["env"], {})}
         if not testable:
@@ -574,7 +799,7 @@ def judge_families(families, scores):
                 if sx.size == 0 or sy.size == 0:
                     comps.append(None)
                     continue
-                comp = stats.compare(sx, sy)
+                comp = stats.compare(sx, sy, fam_margin)
                 comp["measured"] = describe(c["kind"], metric, xv, yv, c["x"], c["y"])
                 if within is not None and mt.is_episodes(metric):
                     late = int(np.sum(xv[~np.isnan(xv)] > float(within)))
@@ -592,10 +817,15 @@ def judge_families(families, scores):
                     "family_size": sum(1 for r in results.values()
                                        if r["metrics"][roles[0][0]]["verdict"] != "no data"),
                     "not_run": sorted(set(claims) - set(testable)), "claims": results}
+        # Only when they say something (stats.json of the committed reports stays as it was).
+        if fam_margin != tuple(stats.MARGIN):
+            out[fid]["margin"] = list(fam_margin)
+        if is_out_of_sample(fid, fam):
+            out[fid]["out_of_sample"] = True
     return out
 
 
-def verdict_table(fid, fam, out_dir):
+def verdict_table(fid, fam, out_dir, margin=None):
     primary = mt.MEASURES[fam["measure"]]["primary"]
     sizes = [tuple(r["metrics"][primary]["n"]) for r in fam["claims"].values()
              if "n" in r["metrics"][primary]]
@@ -618,6 +848,10 @@ def verdict_table(fid, fam, out_dir):
              f"separately). X is the model the claim favours; for a spread claim P(X > Y) is "
              f"P(a run of X lies closer to X's median than a run of Y to Y's). Robust: the same "
              f"verdict under {core} (sensitivity table).")
+    fam_margin = tuple(fam.get("margin", stats.MARGIN))
+    if margin is not None and fam_margin != tuple(margin):
+        notes += (f" This family's TOST margin: {stats._margin_text(fam_margin)} (the claims "
+                  f"file's: {stats._margin_text(margin)}).")
     if fam["not_run"]:
         notes += f" Not run in this sweep: {', '.join(fam['not_run'])}."
     if p_note(sizes):
@@ -651,12 +885,12 @@ def sensitivity_table(fid, fam, out_dir):
                        f"{'exact p' if p_name(sizes) == 'exact p' else 'p'})", notes)
 
 
-def power_rows(family_sizes, sims=20_000):
+def power_rows(family_sizes, sims=20_000, margin=stats.MARGIN):
     return stats.power_table(ns=(3, 10, 30), family_sizes=[1] + list(family_sizes.values()),
-                             sims=sims)
+                             sims=sims, margin=margin)
 
 
-def power_table(family_sizes, rows_data, out_dir, sims=20_000):
+def power_table(family_sizes, rows_data, out_dir, sims=20_000, margin=stats.MARGIN):
     names = {}
     for fid, m in family_sizes.items():
         names.setdefault(m, []).append(fid)
@@ -670,7 +904,7 @@ def power_table(family_sizes, rows_data, out_dir, sims=20_000):
     notes = ("Simulated, normal shift model (X ~ N(d, 1), Y ~ N(0, 1), P(X > Y) = Phi(d / sqrt 2)), "
              f"{sims:,} experiments per row, n runs of each model: the P(X > Y) at which the exact "
              "two-sided test rejects with probability 0.8, and how often the TOST (margin "
-             "[0.36, 0.64]) declares two identical distributions equivalent. With m tests in a "
+             f"{stats._margin_text(margin)}) declares two identical distributions equivalent. With m tests in a "
              "family, one true effect among nulls must pass alpha / m. By symmetry an effect "
              "P(X > Y) = q is as detectable as 1 - q. At 3 seeds no outcome reaches p < 0.05 (the "
              "smallest exact two-sided p is 0.1).")
@@ -678,10 +912,12 @@ def power_table(family_sizes, rows_data, out_dir, sims=20_000):
                        "Power: the effect the exact test detects, by seeds per model", notes)
 
 
-def metric_definitions(counts):
+def metric_definitions(counts, measures=None):
+    """measures: the measures this report's claims use (default every one of mt.MEASURES)."""
+    measures = [m for m in mt.MEASURES if measures is None or m in measures]
     lines = ["| metric | definition | role (final performance / sample efficiency) |", "|---|---|---|"]
     for name, m in mt.METRICS.items():
-        roles = [f"{meas}: {role}" for meas in mt.MEASURES for mname, role in mt.measure_metrics(meas)
+        roles = [f"{meas}: {role}" for meas in measures for mname, role in mt.measure_metrics(meas)
                  if mname == name]
         lines.append(f"| {m.title} (`{name}`) | {m.definition} | {'; '.join(roles)} |")
     return "\n".join(lines + ["", iqm_note(counts) + ".",
@@ -708,12 +944,31 @@ def paper_scores(groups, st, paper, out_dir):
                        "Final scores: the paper's vs ours (mean ± std over seeds)")
 
 
-def verdict_section(judged, out_dir):
+def used_rule(judged, margin):
+    """The verdict rule's text at the claims file's margin: the directional, "no difference" and
+    size clauses always, the "matches or beats" clause when a family has such a claim."""
+    types = {KINDS[c["kind"]] for fam in judged.values() for c in fam["claims"].values()}
+    return stats.verdict_rule(margin, ("better", "equal") + (("better_or_equal",)
+                                                             if "better_or_equal" in types else ()))
+
+
+def verdict_section(judged, out_dir, margin=stats.MARGIN):
     parts = ["## Verdicts", "", "The rule (scripts/stats.py `verdict`):", "",
-             "> " + stats.VERDICT_RULE.replace("\n", "\n> "), ""]
+             "> " + used_rule(judged, margin).replace("\n", "\n> "), ""]
+    held_out = {f: fam for f, fam in judged.items() if fam.get("out_of_sample")}
     for fid, fam in judged.items():
-        parts += [f"### {fam['title']}", "", verdict_table(fid, fam, out_dir), "",
+        if fid in held_out:
+            continue
+        parts += [f"### {fam['title']}", "", verdict_table(fid, fam, out_dir, margin), "",
                   sensitivity_table(fid, fam, out_dir), ""]
+    if held_out:
+        parts += ["## Out of sample (not used to form hypotheses)", "",
+                  "These claims are about environments nothing in the study was learnt or "
+                  "hypothesised on (docs/protocol.md); they are judged by the same rule, Holm "
+                  "within their own family, and reported apart from the claims above.", ""]
+        for fid, fam in held_out.items():
+            parts += [f"### {fam['title']}", "", verdict_table(fid, fam, out_dir, margin), "",
+                      sensitivity_table(fid, fam, out_dir), ""]
     return "\n".join(parts)
 
 
@@ -731,15 +986,19 @@ def clean(o):
     return o
 
 
-def statistics(groups, scores, families, paper, power_sims):
-    """Every number of the report: per-cell stats, pairwise tables, judged families, power."""
+def statistics(groups, scores, families, paper, power_sims, margin=stats.MARGIN):
+    """Every number of the report: per-cell stats, pairwise tables (not between the grid
+    points of a tuning sweep), judged families, power, greedy-evaluation bands."""
     st = {env: env_stats(groups[env], scores[env]) for env in cr.env_order(groups)}
-    pairs = {env: {metric: pairwise_stats(groups[env], scores[env], metric)
-                   for metric in PAIRWISE_METRICS} for env in cr.env_order(groups)}
-    judged = judge_families(families, scores)
-    power = (power_rows({f: j["family_size"] for f, j in judged.items()}, power_sims)
+    pairs = {env: ({} if has_points(groups[env]) else
+                   {metric: pairwise_stats(groups[env], scores[env], metric)
+                    for metric in PAIRWISE_METRICS}) for env in cr.env_order(groups)}
+    judged = judge_families(families, scores, margin)
+    power = (power_rows({f: j["family_size"] for f, j in judged.items()}, power_sims, margin)
              if paper else [])
-    return st, pairs, judged, power
+    evals = {(env, m): eval_band(runs) for env in cr.env_order(groups)
+             for m, runs in groups[env].items()}
+    return st, pairs, judged, power, evals
 
 
 class Timings:
@@ -792,6 +1051,7 @@ def make_report(root, out_dir=None, window=20, paper_path=None, power_sims=20_00
     groups = sweep.groups()
     paper = cr.read_yaml_file(paper_path) if paper_path and os.path.exists(paper_path) else {}
     families = paper.get("families") or {}
+    margin = margin_of(paper)
     scores = sweep_scores(groups)
     timings.mark("read")
 
@@ -809,15 +1069,15 @@ def make_report(root, out_dir=None, window=20, paper_path=None, power_sims=20_00
         pool = get_context("fork").Pool(jobs)
         try:
             with stats.deferred(pool) as first:
-                result = statistics(groups, scores, families, paper, power_sims)
+                result = statistics(groups, scores, families, paper, power_sims, margin)
         finally:
             pool.close()
             pool.join()
         if first.misses:
-            result = statistics(groups, scores, families, paper, power_sims)
+            result = statistics(groups, scores, families, paper, power_sims, margin)
     else:
-        result = statistics(groups, scores, families, paper, power_sims)
-    st, pairs, judged, power_data = result
+        result = statistics(groups, scores, families, paper, power_sims, margin)
+    st, pairs, judged, power_data, eval_bands = result
     timings.mark("statistics")
 
     n_used = sum(r.usable for r in runs)
@@ -833,30 +1093,79 @@ def make_report(root, out_dir=None, window=20, paper_path=None, power_sims=20_00
                   "chdqn says these finished, but their files disagree with their summary.json; "
                   "they are in no statistic, figure or table:", ""]
         parts += [f"- `{r.rel}`: {r.excluded}" for r in excluded] + [""]
+    figures = {}
     for env in cr.env_order(groups):
         models = groups[env]
-        plot_curves(env, models, {m: sweep.bands.get((env, m)) for m in models}, window, out_dir)
-        plot_profiles(env, models, scores[env], out_dir)
+        episodes = sorted({r.config.get("evaluation", {}).get("episodes") for runs in models.values()
+                           for r in runs if r.config} - {None})
+        episodes = episodes[0] if len(episodes) == 1 else None
+        figures[env] = []
+        for tag, suffix, lines in figure_sets(env, models):
+            if has_points(models):
+                plot_curves(env, list(lines), {n: sweep.bands.get((env, c)) for n, c in lines.items()},
+                            window, out_dir, tag, suffix)
+                plot_profiles(env, list(lines), {n: scores[env][c] for n, c in lines.items()},
+                              out_dir, tag, suffix)
+            else:
+                plot_curves(env, models, {m: sweep.bands.get((env, m)) for m in models}, window,
+                            out_dir)
+                plot_profiles(env, models, scores[env], out_dir)
+            drawn = plot_eval_curves(env, lines, {c: eval_bands.get((env, c)) for c in lines.values()},
+                                     episodes, out_dir, tag, suffix)
+            figures[env].append((tag, bool(drawn)))
     timings.mark("figures")
-    for env in cr.env_order(groups):
+    held_out = {c["env"] for fam in judged.values() if fam.get("out_of_sample")
+                for c in fam["claims"].values()}
+    held_out -= {c["env"] for fam in judged.values() if not fam.get("out_of_sample")
+                 for c in fam["claims"].values()}
+    envs = [e for e in cr.env_order(groups) if e not in held_out]
+    envs += [e for e in cr.env_order(groups) if e in held_out]
+    for i, env in enumerate(envs):
         models = groups[env]
+        if env in held_out and (i == 0 or envs[i - 1] not in held_out):
+            parts += ["## Out-of-sample environments (not used to form hypotheses)", "",
+                      "Nothing about the models compared here was learnt on these environments "
+                      "before this study (docs/protocol.md); their claims are judged apart, in "
+                      "the out-of-sample family.", ""]
+        title = cr.env_title(env) + (" (out of sample: not used to form hypotheses)"
+                                     if env in held_out else "")
+        if has_points(models):
+            parts += [f"## {title}", ""]
+            for tag, drawn in figures[env]:
+                parts += [f"![curves](curves_{tag}.png)", ""]
+                if drawn:
+                    parts += [f"![greedy evaluation](evals_{tag}.png)", ""]
+            parts += [grid_table(env, models, out_dir), "",
+                      env_table(env, models, st[env], out_dir), "",
+                      metrics_table(env, models, st[env], out_dir), "",
+                      "Pairwise comparisons between grid points are not made (a tuning sweep "
+                      "chooses, it does not test).", ""]
+            parts += [f"![profile](profile_{tag}.png)" for tag, _ in figures[env]] + [""]
+            continue
         pair_mds = {metric: pairwise_table(env, models, scores[env], metric, pairs[env][metric],
                                            out_dir)
                     for metric in PAIRWISE_METRICS}
-        parts += [f"## {cr.env_title(env)}", "", f"![curves](curves_{env}.png)", "",
+        evals_md = ([f"![greedy evaluation](evals_{env}.png)", ""]
+                    if any(drawn for _, drawn in figures[env]) else [])
+        parts += [f"## {title}", "", f"![curves](curves_{env}.png)", ""] + evals_md + [
                   env_table(env, models, st[env], out_dir), "",
                   metrics_table(env, models, st[env], out_dir), "", pair_mds[PRIMARY], "",
                   "Pairwise under the secondary metrics: "
                   + ", ".join(f"[{m}](pairwise_{env}_{m}.md)" for m in PAIRWISE_METRICS[1:]), "",
                   f"![profile](profile_{env}.png)", ""]
-    parts += ["## Metrics", "", metric_definitions([s["n"] for e in st.values() for s in e.values()]), ""]
-    parts += ["## Hyperparameters", "", table1(groups, out_dir), ""]
+    measures = {fam.get("measure", "performance") for fam in families.values()} or None
+    parts += ["## Metrics", "", metric_definitions([s["n"] for e in st.values() for s in e.values()],
+                                                   measures), ""]
+    table1_md = table1(groups, out_dir)
+    parts += ["## Hyperparameters", "", table1_md, ""]
+    if " / " in table1_md or paper.get("protocol") or any(has_points(m) for m in groups.values()):
+        parts += [table1_models(groups, out_dir), ""]
     parts += ["## Parameters", "", table2(groups, paper, out_dir), ""]
     if paper:
         scores_md = paper_scores(groups, st, paper, out_dir)
-        verdict_md = verdict_section(judged, out_dir)
+        verdict_md = verdict_section(judged, out_dir, margin)
         power_md = power_table({f: j["family_size"] for f, j in judged.items()}, power_data,
-                               out_dir, power_sims)
+                               out_dir, power_sims, margin)
         comparison = "\n".join(["# The paper's numbers beside ours", "", scores_md, "", verdict_md,
                                 "## Power", "", power_md, ""])
         with open(os.path.join(out_dir, "paper_comparison.md"), "w", encoding="utf-8") as f:
@@ -867,7 +1176,7 @@ def make_report(root, out_dir=None, window=20, paper_path=None, power_sims=20_00
     with open(os.path.join(out_dir, "stats.json"), "w", encoding="utf-8") as f:
         json.dump(clean({"cells": st, "pairwise": pairs, "families": judged, "power": power_data,
                          "excluded": {r.rel: r.excluded for r in excluded},
-                         "rule": stats.VERDICT_RULE}), f, indent=1, sort_keys=True)
+                         "rule": used_rule(judged, margin)}), f, indent=1, sort_keys=True)
     if memo and not stats.save_memo(memo):
         print(f"report.py: cannot write {memo} (statistics not cached)", file=sys.stderr)
     timings.mark("tables")

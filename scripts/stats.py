@@ -537,30 +537,62 @@ def std_ratio_ci(x, y, n_boot=N_BOOT):
 
 
 # ------------------------------------------------------------------------------------ verdict
-VERDICT_RULE = """\
+def _margin_text(margin):
+    return f"[{margin[0]:g}, {margin[1]:g}]"
+
+
+_RULE_HEAD = """\
 alpha = 0.05, family-wise. Within a pre-declared family of claims, each claim is tested by the
 exact two-sided p-value of P(X > Y) (Mann-Whitney, ties counting 1/2), Holm-adjusted over the
-family (p_holm), and by a TOST of P(X > Y) against the equivalence margin [0.36, 0.64]
+family (p_holm), and by a TOST of P(X > Y) against the equivalence margin {margin}
 (Brunner-Munzel, two one-sided tests), whose p-values are Holm-adjusted over the family too
-(tost_holm).
+(tost_holm)."""
+_RULE_BETTER = """\
 For a directional claim "X better than Y": "reproduced" if p_holm < alpha and P(X > Y) > 0.5;
 "contradicted" if p_holm < alpha and P(X > Y) < 0.5; "equivalent" (claim not supported; no
 difference within the margin) if the TOST rejects both one-sided nulls at alpha
-(tost_holm < alpha); else "inconclusive".
+(tost_holm < alpha); else "inconclusive"."""
+_RULE_EQUAL = """\
 For a "no difference" claim: "reproduced" if equivalent, "contradicted" if p_holm < alpha,
-else "inconclusive".
+else "inconclusive"."""
+_RULE_SIZE = """\
 A directional claim that also states a size (every run of X within a stated number of
 episodes) is "reproduced" only if the size holds too; otherwise "direction reproduced, size
-not".
+not"."""
+_RULE_MATCHES = """\
+For "X matches or beats Y": "reproduced" if p_holm < alpha with P(X > Y) > 0.5, or equivalent;
+"contradicted" if p_holm < alpha with P(X > Y) < 0.5; else "inconclusive"."""
+_RULE_ROBUST = """\
 A verdict is "robust" only if it is the same under the primary metric and every secondary
 metric."""
+CLAIM_TYPES = ("better", "equal", "better_or_equal")
+
+
+def verdict_rule(margin=MARGIN, claims=CLAIM_TYPES):
+    """The rule `verdict` applies, as text, for this equivalence margin; `claims`: the claim
+    types to state ("better" also states the size clause), default all. A report quotes the
+    clauses of the claim types it judges."""
+    parts = [_RULE_HEAD.format(margin=_margin_text(margin))]
+    if "better" in claims:
+        parts.append(_RULE_BETTER)
+    if "equal" in claims:
+        parts.append(_RULE_EQUAL)
+    if "better" in claims:
+        parts.append(_RULE_SIZE)
+    if "better_or_equal" in claims:
+        parts.append(_RULE_MATCHES)
+    return "\n".join(parts + [_RULE_ROBUST])
+
+
+VERDICT_RULE = verdict_rule()
 
 VERDICTS = ("reproduced", "direction reproduced, size not", "contradicted", "equivalent",
             "inconclusive")
 
 
 def verdict(claim, p_x_gt_y, p_holm, tost_holm, size_holds=None, alpha=ALPHA):
-    """The verdict word for one claim under one metric. The rule, verbatim:
+    """The verdict word for one claim under one metric. The rule, verbatim (the margin is the
+    family's, [0.36, 0.64] unless the claims file gives another):
 
     alpha = 0.05, family-wise. Within a pre-declared family of claims, each claim is tested by
     the exact two-sided p-value of P(X > Y) (Mann-Whitney, ties counting 1/2), Holm-adjusted
@@ -576,11 +608,14 @@ def verdict(claim, p_x_gt_y, p_holm, tost_holm, size_holds=None, alpha=ALPHA):
     A directional claim that also states a size (every run of X within a stated number of
     episodes) is "reproduced" only if the size holds too; otherwise "direction reproduced, size
     not".
+    For "X matches or beats Y": "reproduced" if p_holm < alpha with P(X > Y) > 0.5, or
+    equivalent; "contradicted" if p_holm < alpha with P(X > Y) < 0.5; else "inconclusive".
     A verdict is "robust" only if it is the same under the primary metric and every secondary
     metric (see `robust`).
 
-    claim: "better" (X better than Y) or "equal" (no difference). size_holds: None when the
-    claim states no size. NaN inputs (no data) count as not significant."""
+    claim: "better" (X better than Y), "equal" (no difference) or "better_or_equal" (X matches
+    or beats Y). size_holds: None when the claim states no size (a "better" claim only). NaN
+    inputs (no data) count as not significant."""
     significant = bool(p_holm < alpha) and p_x_gt_y != 0.5
     equivalent = bool(tost_holm < alpha)
     if claim == "better":
@@ -593,7 +628,13 @@ def verdict(claim, p_x_gt_y, p_holm, tost_holm, size_holds=None, alpha=ALPHA):
         if equivalent:
             return "reproduced"
         return "contradicted" if significant else "inconclusive"
-    raise ValueError(f"unknown claim type {claim!r} (better or equal)")
+    if claim == "better_or_equal":
+        if significant and p_x_gt_y > 0.5:
+            return "reproduced"
+        if significant:
+            return "contradicted"
+        return "reproduced" if equivalent else "inconclusive"
+    raise ValueError(f"unknown claim type {claim!r} (one of {', '.join(CLAIM_TYPES)})")
 
 
 def robust(verdicts):
@@ -612,8 +653,8 @@ def compare(x, y, margin=MARGIN):
 def judge_family(comparisons, claims, size_holds=None, alpha=ALPHA):
     """Holm over one family under one metric, then `verdict` for each claim.
 
-    comparisons: list of `compare` dicts (None where a claim has no data); claims: "better" /
-    "equal" per entry; size_holds: optional list. Returns the dicts completed with p_holm,
+    comparisons: list of `compare` dicts (None where a claim has no data; each made with the
+    family's margin); claims: a `verdict` claim type per entry; size_holds: optional list. Returns the dicts completed with p_holm,
     tost_holm and verdict (None entries stay None)."""
     idx = [i for i, c in enumerate(comparisons) if c is not None]
     p_holm = holm([comparisons[i]["p"] for i in idx])
@@ -683,14 +724,16 @@ def equivalence_rates(n, alphas, margin=MARGIN, sims=20_000, seed=20240601, chun
     return [float(np.mean(p < a)) for a in alphas]
 
 
-def power_table(ns=(3, 10, 30), family_sizes=(1,), alpha=ALPHA, power=0.8, sims=20_000):
+def power_table(ns=(3, 10, 30), family_sizes=(1,), alpha=ALPHA, power=0.8, sims=20_000,
+                margin=MARGIN):
     """Rows {n, m, alpha, detectable, equivalence_rate}, one per (n, family size m): see
     `_power_table`, memoised."""
-    return _power_table(tuple(ns), tuple(sorted(set(family_sizes))), alpha, power, sims)
+    return _power_table(tuple(ns), tuple(sorted(set(family_sizes))), alpha, power, sims,
+                        tuple(float(b) for b in margin))
 
 
 @memoised(placeholder=[])
-def _power_table(ns, family_sizes, alpha, power, sims):
+def _power_table(ns, family_sizes, alpha, power, sims, margin=MARGIN):
     """Rows {n, m, alpha, detectable, equivalence_rate}, one per (n, family size m).
 
     detectable: the P(X > Y) detected with `power` (`detectable_effects`); equivalence_rate:
@@ -702,7 +745,7 @@ def _power_table(ns, family_sizes, alpha, power, sims):
     rows = []
     for n in ns:
         det = detectable_effects(n, alphas, power, sims)
-        eq = equivalence_rates(n, alphas, sims=sims)
+        eq = equivalence_rates(n, alphas, margin, sims=sims)
         rows += [{"n": n, "m": m, "alpha": a, "detectable": d, "equivalence_rate": e}
                  for m, a, d, e in zip(ms, alphas, det, eq)]
     return rows

@@ -45,9 +45,14 @@ def marked_tables():
 
 
 def test_the_doc_quotes_the_verdict_rule():
+    """The rule the committed 10-seed report applied (its stats.json), which is stats.verdict_rule
+    for its margin and claim kinds (a report quotes the clauses of the kinds it judges)."""
     def words(text):
         return " ".join(text.replace("\n>", "\n").split())
-    assert words(stats.VERDICT_RULE) in words(doc_text())
+    import json
+    rule = json.loads(read("results/paper10/report/stats.json"))["rule"]
+    assert rule == stats.verdict_rule(stats.MARGIN, ("better", "equal"))
+    assert words(rule) in words(doc_text())
 
 
 def test_the_doc_has_marked_tables():
