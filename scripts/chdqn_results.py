@@ -300,6 +300,22 @@ def load_run(path, env=None, model=None, seed=None, files=None, columns=None):
     return run
 
 
+_SEED_DIR = re.compile(r"(^|/)seed\d+/?$")
+
+
+def split_run_dirs(text):
+    """plan.tsv's comma-separated run_dirs -> [run folder]. A grid point of two keys has a comma
+    in its folder name (<env>/<model>/key=a,key=b/seed<k>), so a folder ends at a seed<k>
+    component, not at every comma."""
+    out, cur = [], []
+    for piece in text.split(","):
+        cur.append(piece)
+        if _SEED_DIR.search(piece):
+            out.append(",".join(cur))
+            cur = []
+    return out + ([",".join(cur)] if cur else [])
+
+
 def _expected_runs(root):
     """Run folders the sweep planned (root/plan.tsv), as paths under `root`."""
     plan = os.path.join(root, "plan.tsv")
@@ -321,7 +337,7 @@ def _expected_runs(root):
         if len(r) != len(header):
             continue
         d = dict(zip(header, r))
-        for seed, run_dir in zip(d["seeds"].split(","), d["run_dirs"].split(",")):
+        for seed, run_dir in zip(d["seeds"].split(","), split_run_dirs(d["run_dirs"])):
             rest = os.path.relpath(run_dir, plan_root) if plan_root else run_dir
             out.append((os.path.join(root, rest), d["env"], d["model"], int(seed)))
     return out

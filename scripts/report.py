@@ -741,6 +741,27 @@ def is_out_of_sample(fid, fam):
     return fid == OUT_OF_SAMPLE or bool(fam.get("out_of_sample"))
 
 
+SHAPING_FAMILY = "shaping"   # docs/protocol.md: its claims are about potential-shaped runs only
+
+
+def shaping_of(groups):
+    """{(env, cell label): the set of reward_shaping.kind of its runs' resolved configs}."""
+    return {(e, m): {str((r.config.get("reward_shaping") or {}).get("kind", "none"))
+                     for r in runs if r.config}
+            for e, models in groups.items() for m, runs in models.items()}
+
+
+def shaping_fits(fid, fam, kinds):
+    """Whether a cell whose runs use these reward_shaping kinds can test the family's claims: a
+    family's `reward_shaping: <kind>` (default `potential` for the family `shaping`) needs every
+    run of that kind; every other family needs no potential-shaped run (a potential-shaping
+    sweep tests the shaping claims only, never the claims made under the paper's bonus)."""
+    want = fam.get("reward_shaping") or ("potential" if fid == SHAPING_FAMILY else None)
+    if want is None:
+        return "potential" not in kinds
+    return kinds == {want}
+
+
 def claim_scores(kind, metric, x, y):
     """The two samples a claim compares, oriented so that higher supports the claim's X."""
     x, y = x[~np.isnan(x)], y[~np.isnan(y)]
@@ -765,10 +786,13 @@ def describe(kind, metric, x, y, xl, yl):
     return f"{xl} {fmt(np.mean(x))} vs {yl} {fmt(np.mean(y))}"
 
 
-def judge_families(families, scores, margin=stats.MARGIN):
+def judge_families(families, scores, margin=stats.MARGIN, shaping=None):
     """Every family with a claim this sweep can test: per metric, Holm over the family's
     claims, then stats.verdict; per claim, robust or not over the primary and secondaries.
-    margin: the claims file's TOST margin; a family's own `margin:` overrides it."""
+    margin: the claims file's TOST margin; a family's own `margin:` overrides it. shaping:
+    `shaping_of` the groups (cells whose shaping does not fit a family's claims cannot test
+    them: `shaping_fits`)."""
+    shaping = shaping or {}
     out = {}
     for fid, fam in families.items():
         claims = fam.get("claims") or {}
@@ -778,7 +802,9 @@ def judge_families(families, scores, margin=stats.MARGIN):
                              f"{', '.join(mt.MEASURES)})")
         fam_margin = margin_of(fam, margin)
         testable = {cid: c for cid, c in claims.items()
-                    if c["x"] in scores.get(c["env"], {}) and c["y"] in scores.get(c["env"], {})}
+                    if c["x"] in scores.get(c["env"], {}) and c["y"] in scores.get(c["env"], {})
+                    and all(shaping_fits(fid, fam, shaping.get((c["env"], m), set()))
+                            for m in (c["x"], c["y"]))}
         if not testable:
             continue
         for c in testable.values():
@@ -886,7 +912,7 @@ def sensitivity_table(fid, fam, out_dir):
 
 
 def power_rows(family_sizes, sims=20_000, margin=stats.MARGIN):
-    return stats.power_table(ns=(3, 10, 30), family_sizes=[1] + list(family_sizes.values()),
+    return stats.power_table(ns=(3, 10, 30), family_sizes=[1] + [m for m in family_sizes.values() if m],
                              sims=sims, margin=margin)
 
 
@@ -993,7 +1019,7 @@ def statistics(groups, scores, families, paper, power_sims, margin=stats.MARGIN)
     pairs = {env: ({} if has_points(groups[env]) else
                    {metric: pairwise_stats(groups[env], scores[env], metric)
                     for metric in PAIRWISE_METRICS}) for env in cr.env_order(groups)}
-    judged = judge_families(families, scores, margin)
+    judged = judge_families(families, scores, margin, shaping_of(groups))
     power = (power_rows({f: j["family_size"] for f, j in judged.items()}, power_sims, margin)
              if paper else [])
     evals = {(env, m): eval_band(runs) for env in cr.env_order(groups)

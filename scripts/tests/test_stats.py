@@ -463,3 +463,35 @@ def test_memo_defers_reuses_and_persists(tmp_path):
     json.dump(data, open(path, "w"))
     stats._memo.clear()
     assert stats.load_memo(path) == 0                 # made by other code: not reused
+
+
+@pytest.mark.parametrize("p_gt, p_holm, tost_holm, expect", [
+    (0.80, 0.01, 0.90, "reproduced"),      # significantly better
+    (0.52, 0.90, 0.01, "reproduced"),      # equivalent within the margin: matches
+    (0.20, 0.01, 0.90, "contradicted"),    # significantly worse
+    (0.60, 0.30, 0.20, "inconclusive"),
+    (0.50, 0.01, 0.30, "inconclusive"),    # P = 1/2 is never significant
+])
+def test_matches_or_beats_follows_the_protocols_rule(p_gt, p_holm, tost_holm, expect):
+    assert stats.verdict("better_or_equal", p_gt, p_holm, tost_holm) == expect
+
+
+def test_matches_or_beats_on_data_of_known_answers():
+    """n = 30 per side at the v2 margin: identical samples match, a shifted-up X beats, a
+    shifted-down X is contradicted; the same through judge_family's Holm step."""
+    base = np.arange(30, dtype=float)
+    margin = (0.29, 0.71)
+    comps = [stats.compare(base + 0.5, base, margin), stats.compare(base + 40, base, margin),
+             stats.compare(base - 40, base, margin)]
+    judged = stats.judge_family(comps, ["better_or_equal"] * 3)
+    assert [j["verdict"] for j in judged] == ["reproduced", "reproduced", "contradicted"]
+    assert judged[0]["p_holm"] > 0.05 and judged[0]["tost_holm"] < 0.05   # matched, not beaten
+    # The wider v2 margin makes the same near-identical samples more clearly equivalent.
+    assert stats.compare(base + 0.5, base, margin)["tost_p"] < stats.compare(base + 0.5, base)["tost_p"]
+
+
+def test_the_rule_text_follows_the_margin_and_the_claim_types():
+    assert "[0.29, 0.71]" in stats.verdict_rule((0.29, 0.71))
+    assert stats.verdict_rule() == stats.VERDICT_RULE
+    assert "matches or beats" in stats.VERDICT_RULE
+    assert "matches or beats" not in stats.verdict_rule(stats.MARGIN, ("better", "equal"))

@@ -1,0 +1,183 @@
+"""The v2 study's report end to end, on synthetic sweeps shaped like experiments/sweeps/v2.yaml,
+v2_shaping.yaml and v2_tune.yaml (scripts/synth_runs.py --shape v2 / v2_tune): every claim of
+experiments/protocol_v2.yaml gets a verdict under every metric of its family's measure, at the
+file's margin; grid points are never pooled and the report's choice is select_tuned.py's."""
+
+import json
+import os
+import re
+import shutil
+import sys
+
+import pytest
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.join(HERE, ".."))
+import aggregate  # noqa: E402
+import chdqn_results as cr  # noqa: E402
+import metrics as mt  # noqa: E402
+import report  # noqa: E402
+import select_tuned  # noqa: E402
+import stats  # noqa: E402
+import synth_runs  # noqa: E402
+
+PROTOCOL = os.path.join(HERE, "..", "..", "experiments", "protocol_v2.yaml")
+SEEDS = 10   # 30 in the study; 10 keep the test fast and the p-values exact
+
+
+@pytest.fixture(scope="module")
+def v2(tmp_path_factory):
+    root = str(tmp_path_factory.mktemp("v2") / "v2")
+    counts = synth_runs.generate_v2(root, SEEDS, jobs=1)
+    assert set(counts) <= {"completed", "diverged"}
+    report.make_report(root, paper_path=PROTOCOL, power_sims=500, jobs=1)
+    with open(os.path.join(root, "report", "stats.json"), encoding="utf-8") as f:
+        return root, json.load(f)
+
+
+@pytest.fixture(scope="module")
+def shaping(tmp_path_factory, v2):
+    """v2_shaping.yaml's sweep: Acrobot mlp and cheb8 with potential-based shaping."""
+    root = str(tmp_path_factory.mktemp("shaping") / "v2_shaping")
+    for model in ("mlp", "cheb8"):
+        shutil.copytree(os.path.join(v2[0], "acrobot", model), os.path.join(root, "acrobot", model))
+    for dirpath, _, files in os.walk(root):
+        for name in files:
+            if name in ("config.yaml", "job.yaml"):
+                path = os.path.join(dirpath, name)
+                with open(path, encoding="utf-8") as f:
+                    text = f.read()
+                with open(path, "w", encoding="utf-8") as f:
+                    f.write(text.replace("kind: height_bonus", "kind: potential"))
+    report.make_report(root, paper_path=PROTOCOL, power_sims=500, jobs=1)
+    with open(os.path.join(root, "report", "stats.json"), encoding="utf-8") as f:
+        return root, json.load(f)
+
+
+def protocol():
+    return cr.read_yaml_file(PROTOCOL)
+
+
+def test_every_claim_gets_a_verdict_under_every_metric_of_its_measure(v2, shaping):
+    families = protocol()["families"]
+    judged = {**v2[1]["families"], **shaping[1]["families"]}
+    for fid, fam in families.items():
+        where = shaping[1]["families"] if fid == "shaping" else v2[1]["families"]
+        assert fid in where, f"family {fid} not judged"
+        assert set(where[fid]["claims"]) == set(fam["claims"]), fid
+        for cid, claim in judged[fid]["claims"].items():
+            assert set(claim["metrics"]) == {m for m, _ in mt.measure_metrics(fam["measure"])}
+            for metric, j in claim["metrics"].items():
+                assert j["verdict"] in stats.VERDICTS, (fid, cid, metric, j["verdict"])
+                assert j["n"][0] >= SEEDS - 1 and j["n"][1] >= SEEDS - 1
+            assert claim["robust"] in ("robust", "not robust")
+            if claim["kind"] == "matches_or_beats":
+                assert claim["verdict"] in ("reproduced", "contradicted", "inconclusive")
+
+
+def test_the_shaping_claims_only_on_potential_shaped_runs(v2, shaping):
+    assert "shaping" not in v2[1]["families"]
+    assert set(shaping[1]["families"]) == {"shaping"}   # the bonus claims are not judged there
+
+
+def test_the_margin_is_the_claims_files(v2):
+    assert protocol()["margin"] == [0.29, 0.71]
+    for fam in v2[1]["families"].values():
+        assert fam["margin"] == [0.29, 0.71]
+    assert v2[1]["rule"] == stats.verdict_rule((0.29, 0.71), stats.CLAIM_TYPES)
+    with open(os.path.join(v2[0], "report", "report.md"), encoding="utf-8") as f:
+        text = f.read()
+    assert "margin [0.29, 0.71]" in text and "[0.36, 0.64]" not in text
+    assert 'For "X matches or beats Y"' in text
+
+
+def test_pendulum_is_reported_apart_as_out_of_sample(v2):
+    with open(os.path.join(v2[0], "report", "report.md"), encoding="utf-8") as f:
+        text = f.read()
+    heads = re.findall(r"^## (.*)$", text, re.M)
+    envs = [h for h in heads if h.split(" ")[0] in cr.ENVS.values()]
+    assert envs[-1] == "Pendulum-v1 (out of sample: not used to form hypotheses)"
+    assert heads.index("Out-of-sample environments (not used to form hypotheses)") < heads.index(envs[-1])
+    assert "Out of sample (not used to form hypotheses)" in heads
+    fams = v2[1]["families"]
+    assert fams["out_of_sample"].get("out_of_sample") and not fams["controls"].get("out_of_sample")
+    oos = text.index("## Out of sample (not used to form hypotheses)")
+    assert text.index("### Out of sample: Pendulum-v1") > oos > text.index("### Controls")
+
+
+def test_greedy_evaluation_figures_and_table1_per_model(v2):
+    out = os.path.join(v2[0], "report")
+    for env in synth_runs.V2_SPECS:
+        assert os.path.exists(os.path.join(out, f"evals_{env}.png"))
+        assert f"![greedy evaluation](evals_{env}.png)" in open(os.path.join(out, "report.md")).read()
+    with open(os.path.join(out, "table1_models.md"), encoding="utf-8") as f:
+        rows = [r.split(" | ") for r in f.read().splitlines() if r.startswith("| ") and "---" not in r][1:]
+    seen = {(r[0].lstrip("| "), r[1]): r[2] for r in rows}
+    assert len(seen) == 31
+    for env, spec_env in ((e, cr.env_title(e)) for e in synth_runs.V2_SPECS):
+        for model in synth_runs.V2_MODELS:
+            if (env, model) in synth_runs.V2_SKIP:
+                continue
+            lr = float(synth_runs.tuned(env, model)["dqn.learning_rate"])
+            assert float(seen[(spec_env, model)]) == lr
+
+
+def test_the_eval_band_is_the_iqm_at_each_point(v2):
+    sweep = report.cells.load(v2[0], jobs=1)
+    runs = sweep.groups()["pendulum"]["cheb4"]
+    band = report.eval_band(runs)
+    assert band["steps"] == list(range(10_000, 100_001, 10_000)) and band["runs"] == SEEDS
+    import numpy as np
+    last = [r.evals[-1][1] for r in runs if r.usable]
+    assert band["iqm"][-1] == pytest.approx(stats.iqm(np.array(last)))
+    assert band["lo"][-1] <= band["iqm"][-1] <= band["hi"][-1]
+
+
+@pytest.fixture(scope="module")
+def tune(tmp_path_factory):
+    root = str(tmp_path_factory.mktemp("tune") / "v2_tune")
+    synth_runs.generate_v2(root, 3, envs=("cartpole", "mountaincar"), models=("mlp", "cheb4"),
+                           tune=True)
+    report.make_report(root, paper_path=PROTOCOL, power_sims=500, jobs=1)
+    return root
+
+
+def test_grid_points_are_cells_of_their_own_and_the_choice_is_select_tuneds(tune, tmp_path):
+    sweep = report.cells.load(tune, jobs=1)
+    groups = sweep.groups()
+    assert len(groups["mountaincar"]) == 2 * 12 and len(groups["cartpole"]) == 2 * 3
+    for env, cells_ in groups.items():
+        for label, runs in cells_.items():
+            model, point = cr.split_label(label)
+            assert point and len(runs) == 3
+            assert {cr.grid_point(r.rel) for r in runs} == {point}
+    out = str(tmp_path / "tuned.yaml")
+    assert select_tuned.main.__module__ == "select_tuned"
+    sys.argv = ["select_tuned.py", tune, "--out", out]
+    assert select_tuned.main() == 0
+    chosen = select_tuned.select(tune)
+    for env in ("cartpole", "mountaincar"):
+        with open(os.path.join(tune, "report", f"grid_{env}.md"), encoding="utf-8") as f:
+            text = f.read()
+        for model in ("mlp", "cheb4"):
+            row = next(r for r in text.splitlines() if r.startswith(f"| {model} |"))
+            cells_ = row.strip("|").split(" | ")[1:]
+            header = next(r for r in text.splitlines() if r.startswith("| model |"))
+            points = header.strip("|").split(" | ")[1:]
+            bold = [p.strip() for p, c in zip(points, cells_) if c.strip().startswith("**")]
+            assert bold == [chosen[(env, model)]["choice"]]
+            with open(out, encoding="utf-8") as f:
+                written = f.read()
+            body = ", ".join(f"{k}: {v}" for k, v in select_tuned.parse_point(bold[0]))
+            assert f"{env}/{model}: {{{body}}}" in written
+
+
+def test_the_tuning_report_from_aggregates_is_the_same(tune, tmp_path):
+    sweep = report.cells.load(tune, jobs=1)
+    aggregate.write(sweep, os.path.join(tune, "aggregate"))
+    out = str(tmp_path / "from-agg")
+    report.make_report(tune, out, paper_path=PROTOCOL, power_sims=500, jobs=1, cache=False,
+                       from_aggregates=True)
+    for name in ("report.md", "stats.json", "grid_mountaincar.md", "table1_models.md"):
+        with open(os.path.join(tune, "report", name), "rb") as a, open(os.path.join(out, name), "rb") as b:
+            assert a.read() == b.read(), name
