@@ -9,8 +9,12 @@ folders (a cell: <sweep>/<env>/<model>[/<grid point>]/). On the next report a di
 run files are byte for byte those its cache was made from (a SHA-256 of every one of those
 files and of the code that reads them) is not parsed again: adding, removing or changing any
 run, or changing this code, chdqn_results.py, metrics.py or stats.py, re-reads that directory
-only. Sizes and modification times are not used: a copied sweep keeps its caches, a file
-rewritten with the same size does not. Directories are read in parallel (`jobs` processes).
+only. Checked in two steps: if no run file of the directory was touched since the cache was
+written (the same names, sizes, modification and change times in ns, inodes: `_stat_key`; any
+write changes a file's ctime, which no tool can set back) nothing is read at all; otherwise
+the files are read and their bytes hashed, so a copied sweep keeps its caches (and a file
+rewritten with the same bytes costs one read). Directories are read in parallel (`jobs`
+processes).
 
 scripts/aggregate.py writes the same records and bands as one CSV pair per cell, which
 `report.py --from-aggregates` reads instead of the run folders.
@@ -149,18 +153,40 @@ def _sort_key(r):
 
 
 # ----------------------------------------------------------------------------- per folder
-def _read_cache(path, key):
-    """(header, payload text) of a cache file made under `key`, or None. The file is a JSON
-    header line ({format, code, key, windows}) and a JSON payload line ({configs, runs,
-    bands}); the payload is parsed by the caller only (a worker passes the text on)."""
+def _read_cache(path, key, field="key"):
+    """(header, payload text) of a cache file whose header's `field` is `key`, or None. The
+    file is a JSON header line ({format, code, key, stat, windows}) and a JSON payload line
+    ({configs, runs, bands}); the payload is parsed by the caller only (a worker passes the
+    text on)."""
     try:
         with open(path, encoding="utf-8") as f:
             header = json.loads(f.readline())
-            if not isinstance(header, dict) or header.get("key") != key:
+            if not isinstance(header, dict) or header.get(field) != key:
                 return None
             return header, f.read()
     except (OSError, ValueError):
         return None
+
+
+def _stat_key(d, names):
+    """A SHA-256 of the directory's run files as the file system describes them: name, size,
+    modification and change times (ns) and inode of each of RUN_FILES in each run folder. Any
+    write to a file changes its ctime (which no tool can set back), a copy has new inodes and
+    times: equal keys mean the files the content key was computed from are untouched."""
+    h = hashlib.sha256(b"%d %s\n" % (FORMAT, CODE_VERSION.encode()))
+    for n, listing in names:
+        for f in cr.RUN_FILES:
+            if f not in listing:
+                h.update(b"%s/%s -\n" % (n.encode(), f.encode()))
+                continue
+            try:
+                st = os.stat(os.path.join(d, n, f))
+            except OSError:
+                h.update(b"%s/%s ?\n" % (n.encode(), f.encode()))
+                continue
+            h.update(b"%s/%s %d %d %d %d\n" % (n.encode(), f.encode(), st.st_size, st.st_mtime_ns,
+                                               st.st_ctime_ns, st.st_ino))
+    return h.hexdigest()
 
 
 def _read_dir(task):
@@ -168,16 +194,22 @@ def _read_dir(task):
     {dir, parsed, cache_error, payload}, the payload as JSON text (cheap to pass between
     processes)."""
     d, names, root, windows, use_cache = task
+    cache_path = os.path.join(d, CACHE)
+    stat_key = _stat_key(d, names) if use_cache else None
+    if use_cache:   # untouched since the cache was written: no file needs reading
+        cached = _read_cache(cache_path, stat_key, "stat")
+        if cached is not None and all(w in cached[0]["windows"] for w in windows):
+            return {"dir": d, "parsed": False, "cache_error": "", "payload": cached[1]}
     files = {n: cr.read_run_files(os.path.join(d, n), listing) for n, listing in names}
     h = hashlib.sha256(b"%d %s\n" % (FORMAT, CODE_VERSION.encode()))
     for n, _ in names:
         h.update(f"{n} {_digest(files[n])}\n".encode())
     key = h.hexdigest()
-    cache_path = os.path.join(d, CACHE)
     cached = _read_cache(cache_path, key) if use_cache else None
     out = {"dir": d, "parsed": False, "cache_error": ""}
     if cached is not None and all(w in cached[0]["windows"] for w in windows):
-        out["payload"] = cached[1]
+        out["payload"] = cached[1]   # the same bytes (a copy, a touch): record the new stat key
+        _write_cache(cache_path, dict(cached[0], stat=stat_key), cached[1], out)
         return out
     # Parse: every run (no cache), or only the usable runs' curves (a cache without this window).
     out["parsed"] = True
@@ -209,20 +241,25 @@ def _read_dir(task):
                          "evals": rec.evals})
     out["payload"] = json.dumps({"configs": configs, "runs": recs, "bands": bands})
     if use_cache:
-        header = {"format": FORMAT, "code": CODE_VERSION, "key": key,
+        header = {"format": FORMAT, "code": CODE_VERSION, "key": key, "stat": stat_key,
                   "windows": sorted(int(w) for w in bands)}
-        tmp = f"{cache_path}.{os.getpid()}.tmp"
-        try:
-            with open(tmp, "w", encoding="utf-8") as f:
-                f.write(json.dumps(header) + "\n" + out["payload"])
-            os.replace(tmp, cache_path)
-        except OSError as e:
-            out["cache_error"] = f"{cache_path}: {e.strerror or e}"
-            try:
-                os.remove(tmp)
-            except OSError:
-                pass
+        _write_cache(cache_path, header, out["payload"], out)
     return out
+
+
+def _write_cache(cache_path, header, payload, out):
+    """Writes a cache file atomically; a failure is recorded in out["cache_error"]."""
+    tmp = f"{cache_path}.{os.getpid()}.tmp"
+    try:
+        with open(tmp, "w", encoding="utf-8") as f:
+            f.write(json.dumps(header) + "\n" + payload)
+        os.replace(tmp, cache_path)
+    except OSError as e:
+        out["cache_error"] = f"{cache_path}: {e.strerror or e}"
+        try:
+            os.remove(tmp)
+        except OSError:
+            pass
 
 
 def _records(result, root):

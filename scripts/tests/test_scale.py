@@ -271,3 +271,28 @@ def test_large_cells_take_the_normal_approximation_and_say_so(tmp_path):
         stats.iqm_ci(scores["mlp"]["last100"]))
     claim = s["families"]["paper_performance"]["claims"]["cartpole_n4_beats_mlp"]
     assert claim["metrics"]["greedy_final"]["p"] == stats.asymptotic_p(x, y)
+
+
+def test_untouched_cells_are_not_read_and_touched_ones_are_checked_by_content(synth, monkeypatch):
+    cells.load(synth)
+    reads = []
+    real = cr.read_run_files
+    monkeypatch.setattr(cr, "read_run_files", lambda *a, **k: reads.append(a[0]) or real(*a, **k))
+    again = cells.load(synth)
+    assert again.read == 0 and reads == []                   # the stat key: nothing opened
+    curve = os.path.join(synth, "acrobot", "mlp", "seed0", "curve.csv")
+    st = os.stat(curve)
+    data = open(curve, "rb").read()
+    with open(curve, "wb") as f:                              # the same bytes, rewritten,
+        f.write(data)
+    os.utime(curve, ns=(st.st_atime_ns, st.st_mtime_ns))      # its mtime put back: ctime moved
+    touched = cells.load(synth)
+    assert touched.read == 0                                  # hashed, not parsed
+    assert {os.path.dirname(p) for p in reads} == {os.path.join(synth, "acrobot", "mlp")}
+    reads.clear()
+    assert cells.load(synth).read == 0 and reads == []        # its new stat key was recorded
+    with open(curve, "r+b") as f:                             # one byte, same size, same mtime
+        f.seek(len(data) - 3)
+        f.write(b"9" if data[-3:-2] != b"9" else b"8")
+    os.utime(curve, ns=(st.st_atime_ns, st.st_mtime_ns))
+    assert cells.load(synth).read == 1
