@@ -9,6 +9,9 @@ Writes to <sweep>/report/ (or --out):
   curves_<env>.png/.pdf    learning curves in the style of the paper's Figures 2-4: return vs
                            episode, mean over seeds, shaded 95% bootstrap CI, trailing moving
                            average over --window episodes, one line per model
+  evals_<env>.png/.pdf     greedy evaluation (epsilon = 0) at fixed env steps (runs with
+                           evaluation.every_steps, the v2 study): IQM over seeds per model with
+                           a 95% bootstrap band
   profile_<env>.png/.pdf   performance profiles: fraction of runs whose primary score > tau
   table_<env>.md/.tex      per model: the paper's statistic (last-100 mean +- std), IQMs with
                            95% CIs, greedy final, solves, P(model > mlp), wall time
@@ -20,9 +23,22 @@ Writes to <sweep>/report/ (or --out):
   sensitivity_<family>.md/.tex  each claim's verdict under every metric, side by side
   power.md/.tex            the P(X > Y) detectable with 80% power at n = 3, 10, 30 seeds
   table1.md/.tex           hyperparameters actually used (from the resolved configs)
+  table1_models.md/.tex    Table 1 per model (learning rate, epsilon decay, basis, ...) when
+                           models differ or the claims file names a `protocol:`
+  grid_<env>.md/.tex       tuning sweeps (<env>/<model>/<point>/seed<k>): per model and grid
+                           point the primary metric's mean, the point select_tuned.py picks in
+                           bold; every grid point is a cell of its own (model@point), figures are
+                           per (env, model) with one line per point (curves_<env>_<model>, ...)
   table2.md/.tex           parameter counts, ours beside the paper's
   paper_comparison.md      the paper's numbers beside ours, the verdict rule and the verdicts
   report.md                all of the above on one page;  stats.json  the numbers, as data
+The claims file (--paper; experiments/protocol_v2.yaml for the v2 study) gives families of
+claims with a measure (scripts/metrics.py MEASURES: performance, efficiency, area) and kinds
+(better, no_difference, less_std, matches_or_beats), the TOST margin (`margin:`, top level or
+per family; default [0.36, 0.64]); the family `out_of_sample` (or `out_of_sample: true`) and
+its environments are reported apart, "not used to form hypotheses"; the family `shaping` (or
+`reward_shaping: potential`) is judged on potential-shaped runs only, every other family never
+on them.
 Runs that are missing, unfinished, diverged or whose files disagree with their summary.json
 (excluded) are listed with the reason, never silently dropped; statistics use the completed,
 consistent runs and say how many.

@@ -464,8 +464,14 @@ def iqm_ci(x, n_boot=N_BOOT):
     (about 1e-13 relative; tested), and O(n) per resample."""
     x = _sample(x)
     if x.size <= EXACT_MAX:
-        return bootstrap_ci(x, iqm, "iqm", n_boot)
+        return _iqm_ci_small(x, n_boot)
     return _iqm_ci_counts(x, n_boot)
+
+
+@memoised(placeholder=(math.nan, math.nan))
+def _iqm_ci_small(x, n_boot):
+    """`bootstrap_ci(x, iqm, "iqm")`, memoised (30 ms at 30 runs; a v2 report asks for ~400)."""
+    return tuple(float(v) for v in bootstrap_ci(x, iqm, "iqm", n_boot))
 
 
 @memoised(placeholder=(math.nan, math.nan))
