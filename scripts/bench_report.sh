@@ -2,8 +2,11 @@
 # scripts/bench_report.sh: time scripts/report.py on synthetic sweeps (scripts/synth_runs.py).
 #
 #   scripts/bench_report.sh [--seeds "10 100 1000"] [--dir DIR] [--repeats N] [--jobs N]
-#                           [--baseline REV] [--weights]
+#                           [--baseline REV] [--weights] [--shape paper|v2]
 #
+# --shape v2: sweeps shaped like the v2 study (synth_runs.py --shape v2: 4 envs x 7-8 models,
+# 31 cells, step budgets, 10 fixed-step evaluation points), judged by
+# experiments/protocol_v2.yaml; default paper (experiments/paper_results.yaml).
 # For each size (seeds per cell; 3 envs x 4 models, so 120 / 1,200 / 12,000 runs by default) the
 # sweep is generated once into DIR (default /tmp/chdqn-bench-report; kept for the next call),
 # then, N times in a row (--repeats, default 1):
@@ -30,6 +33,7 @@ repeats=1
 jobs=""                      # report.py's default unless --jobs N
 baseline=""
 weights=""
+shape=paper
 while [ $# -gt 0 ]; do
   case "$1" in
     --seeds) seeds="$2"; shift 2 ;;
@@ -38,11 +42,16 @@ while [ $# -gt 0 ]; do
     --jobs) jobs="$2"; shift 2 ;;
     --baseline) baseline="$2"; shift 2 ;;
     --weights) weights="--weights"; shift ;;
+    --shape) shape="$2"; shift 2 ;;
     *) echo "bench_report.sh: unknown option $1" >&2; exit 2 ;;
   esac
 done
 py=/usr/bin/python3
-paper="$repo/experiments/paper_results.yaml"
+case "$shape" in
+  paper) paper="$repo/experiments/paper_results.yaml"; cells=12; prefix=synth ;;
+  v2) paper="$repo/experiments/protocol_v2.yaml"; cells=31; prefix=synthv2- ;;
+  *) echo "bench_report.sh: --shape paper or v2, not $shape" >&2; exit 2 ;;
+esac
 mkdir -p "$dir"
 if [ -n "$baseline" ]; then
   base="$dir/baseline-$baseline"
@@ -73,11 +82,11 @@ clear_caches() {
 echo "machine: $(nproc) cores, $(awk '/MemTotal/ {printf "%.0f GiB", $2 / 1048576}' /proc/meminfo), $(uname -sr); python $($py -c 'import sys, numpy, scipy; print(sys.version.split()[0], "numpy", numpy.__version__, "scipy", scipy.__version__)')"
 echo "report: $(git log -1 --format='%h %s' | cut -c1-70); ${jobs:+--jobs $jobs}"
 for n in $seeds; do
-  root="$dir/synth$n"
-  size=$((n * 12))
+  root="$dir/$prefix$n"
+  size=$((n * cells))
   if [ ! -f "$root/plan.tsv" ]; then
     echo "generating $size synthetic runs into $root"
-    $py scripts/synth_runs.py "$root" --seeds "$n" --jobs "$(nproc)" $weights > /dev/null
+    $py scripts/synth_runs.py "$root" --seeds "$n" --shape "$shape" --jobs "$(nproc)" $weights > /dev/null
   fi
   find "$root" -name "*.csv" -exec cat {} + > /dev/null   # the page cache warm for every measurement
   echo "$size runs: $(du -sh "$root" | cut -f1), $(find "$root" -type f | wc -l) files"
@@ -87,16 +96,16 @@ for n in $seeds; do
     if [ -n "$baseline" ]; then
       measure "$size" baseline bash -c "ulimit -v 8000000; exec $py $base/report.py $root --out $root/report-baseline --paper $paper"
     fi
-    measure "$size" cold $py scripts/report.py "$root" ${jobs:+--jobs "$jobs"}
-    measure "$size" warm $py scripts/report.py "$root" ${jobs:+--jobs "$jobs"}
+    measure "$size" cold $py scripts/report.py "$root" --paper "$paper" ${jobs:+--jobs "$jobs"}
+    measure "$size" warm $py scripts/report.py "$root" --paper "$paper" ${jobs:+--jobs "$jobs"}
     aside="$dir/aside"
     rm -rf "$aside" && mkdir -p "$aside"
     for s in 1 2 3 4 5; do mv "$root/cartpole/mlp/seed$s" "$aside/"; done
-    $py scripts/report.py "$root" ${jobs:+--jobs "$jobs"} > /dev/null
+    $py scripts/report.py "$root" --paper "$paper" ${jobs:+--jobs "$jobs"} > /dev/null
     for s in 1 2 3 4 5; do mv "$aside/seed$s" "$root/cartpole/mlp/"; done
-    measure "$size" new-runs $py scripts/report.py "$root" ${jobs:+--jobs "$jobs"}
+    measure "$size" new-runs $py scripts/report.py "$root" --paper "$paper" ${jobs:+--jobs "$jobs"}
     measure "$size" aggregate $py scripts/aggregate.py "$root" ${jobs:+--jobs "$jobs"}
-    measure "$size" from-agg $py scripts/report.py "$root" --from-aggregates --no-cache \
+    measure "$size" from-agg $py scripts/report.py "$root" --paper "$paper" --from-aggregates --no-cache \
       --out "$root/report-aggregate" ${jobs:+--jobs "$jobs"}
     if diff -rq "$root/report" "$root/report-aggregate" > /dev/null; then
       echo "        report from the aggregates: byte-identical to the report from the run folders"
