@@ -392,8 +392,9 @@ def plot_eval_curves(env, lines, bands, episodes, out_dir, tag=None, suffix=""):
     if not drawn:
         return []
     stem = os.path.join(out_dir, f"evals_{tag or env}")
-    key = figure_key("evals", env, suffix, episodes, *[x for m, b in drawn for x in
-                                                        (m, b["runs"], b["steps"], b["iqm"], b["lo"], b["hi"])])
+    key = figure_key("evals", env, suffix, episodes,
+                     *[x for m, b in drawn
+                       for x in (m, b["runs"], b["steps"], b["iqm"], b["lo"], b["hi"])])
     if figure_current(stem, key):
         return [f"{stem}.png", f"{stem}.pdf"]
     import matplotlib
@@ -892,8 +893,8 @@ def verdict_table(fid, fam, out_dir, margin=None):
              f"verdict under {core} (sensitivity table).")
     fam_margin = tuple(fam.get("margin", stats.MARGIN))
     if margin is not None and fam_margin != tuple(margin):
-        notes += (f" This family's TOST margin: {stats._margin_text(fam_margin)} (the claims "
-                  f"file's: {stats._margin_text(margin)}).")
+        notes += (f" This family's TOST margin: {stats.margin_text(fam_margin)} (the claims "
+                  f"file's: {stats.margin_text(margin)}).")
     if fam["not_run"]:
         notes += f" Not run in this sweep: {', '.join(fam['not_run'])}."
     if p_note(sizes):
@@ -946,7 +947,8 @@ def power_table(family_sizes, rows_data, out_dir, sims=20_000, margin=stats.MARG
     notes = ("Simulated, normal shift model (X ~ N(d, 1), Y ~ N(0, 1), P(X > Y) = Phi(d / sqrt 2)), "
              f"{sims:,} experiments per row, n runs of each model: the P(X > Y) at which the exact "
              "two-sided test rejects with probability 0.8, and how often the TOST (margin "
-             f"{stats._margin_text(margin)}) declares two identical distributions equivalent. With m tests in a "
+             f"{stats.margin_text(margin)}) declares two identical distributions equivalent. "
+             "With m tests in a "
              "family, one true effect among nulls must pass alpha / m. By symmetry an effect "
              "P(X > Y) = q is as detectable as 1 - q. At 3 seeds no outcome reaches p < 0.05 (the "
              "smallest exact two-sided p is 0.1).")

@@ -21,7 +21,8 @@ that higher is better (report.py negates "episodes to solve" before it gets here
 * `holm`: Holm-Bonferroni adjusted p-values within one family (tested against
   statsmodels.stats.multitest.multipletests(method="holm")).
 * `tost`: equivalence of X and Y within the margin P(X > Y) in [0.36, 0.64] (Vargha and Delaney's
-  "medium" effect A = 0.64, and its mirror): two one-sided Brunner-Munzel tests. See `tost`.
+  "medium" effect A = 0.64, and its mirror) unless the claims file gives another (the v2
+  protocol: [0.29, 0.71]): two one-sided Brunner-Munzel tests. See `tost`.
 * `bootstrap_ci`, `prob_improvement_ci`, `std_ratio_ci`: 95% percentile-bootstrap intervals from
   20,000 resamples, vectorised. The generator is seeded from the data themselves (`data_rng`:
   a hash of the sorted score bytes and the statistic's name), so the same data give the same
@@ -31,7 +32,8 @@ that higher is better (report.py negates "episodes to solve" before it gets here
   10, 60%), n = 30 seven per side (the middle 16 of 30, 53%). `iqm_trimmed(n)` says how many.
 * `power_table`: the P(X > Y) the exact test detects with 80% power, and how often identical
   distributions come out equivalent, by simulation (normal shift model).
-* `verdict`: the only place numbers become verdict words (the rule is in its docstring).
+* `verdict`: the only place numbers become verdict words (the rule is in its docstring;
+  `verdict_rule(margin, claims)` gives its text at a margin, VERDICT_RULE at the default).
 
 Bootstrap intervals are descriptive; verdicts come from the p-values and the TOST only.
 
@@ -543,7 +545,7 @@ def std_ratio_ci(x, y, n_boot=N_BOOT):
 
 
 # ------------------------------------------------------------------------------------ verdict
-def _margin_text(margin):
+def margin_text(margin):
     return f"[{margin[0]:g}, {margin[1]:g}]"
 
 
@@ -578,7 +580,7 @@ def verdict_rule(margin=MARGIN, claims=CLAIM_TYPES):
     """The rule `verdict` applies, as text, for this equivalence margin; `claims`: the claim
     types to state ("better" also states the size clause), default all. A report quotes the
     clauses of the claim types it judges."""
-    parts = [_RULE_HEAD.format(margin=_margin_text(margin))]
+    parts = [_RULE_HEAD.format(margin=margin_text(margin))]
     if "better" in claims:
         parts.append(_RULE_BETTER)
     if "equal" in claims:
@@ -660,8 +662,8 @@ def judge_family(comparisons, claims, size_holds=None, alpha=ALPHA):
     """Holm over one family under one metric, then `verdict` for each claim.
 
     comparisons: list of `compare` dicts (None where a claim has no data; each made with the
-    family's margin); claims: a `verdict` claim type per entry; size_holds: optional list. Returns the dicts completed with p_holm,
-    tost_holm and verdict (None entries stay None)."""
+    family's margin); claims: a `verdict` claim type per entry; size_holds: optional list.
+    Returns the dicts completed with p_holm, tost_holm and verdict (None entries stay None)."""
     idx = [i for i, c in enumerate(comparisons) if c is not None]
     p_holm = holm([comparisons[i]["p"] for i in idx])
     tost_holm = holm([comparisons[i]["tost_p"] for i in idx])
