@@ -181,3 +181,30 @@ def test_the_tuning_report_from_aggregates_is_the_same(tune, tmp_path):
     for name in ("report.md", "stats.json", "grid_mountaincar.md", "table1_models.md"):
         with open(os.path.join(tune, "report", name), "rb") as a, open(os.path.join(out, name), "rb") as b:
             assert a.read() == b.read(), name
+
+
+def test_a_familys_own_margin_overrides_the_files_and_the_default_applies_without_one(v2, tmp_path):
+    import yaml
+    claims = protocol()
+    claims["families"] = {k: claims["families"][k] for k in ("equivalences", "paper_area")}
+    claims["families"]["equivalences"]["margin"] = [0.4, 0.6]
+    path = tmp_path / "claims.yaml"
+    path.write_text(yaml.safe_dump(claims))
+    out = str(tmp_path / "report")
+    report.make_report(v2[0], out, paper_path=str(path), power_sims=200, jobs=1)
+    with open(os.path.join(out, "stats.json"), encoding="utf-8") as f:
+        fams = json.load(f)["families"]
+    assert fams["equivalences"]["margin"] == [0.4, 0.6] and fams["paper_area"]["margin"] == [0.29, 0.71]
+    for cid, c in fams["equivalences"]["claims"].items():
+        x, y = (report.sweep_scores(report.cells.load(v2[0], jobs=1).groups())[c["env"]][m]["greedy_final"]
+                for m in (c["x"], c["y"]))
+        assert c["metrics"]["greedy_final"]["tost_p"] == pytest.approx(stats.tost(x, y, (0.4, 0.6)))
+    with open(os.path.join(out, "verdicts_equivalences.md"), encoding="utf-8") as f:
+        assert "This family's TOST margin: [0.4, 0.6] (the claims file's: [0.29, 0.71])" in f.read()
+    del claims["margin"]
+    path.write_text(yaml.safe_dump(claims))
+    report.make_report(v2[0], out, paper_path=str(path), power_sims=200, jobs=1)
+    with open(os.path.join(out, "stats.json"), encoding="utf-8") as f:
+        data = json.load(f)
+    assert "margin" not in data["families"]["paper_area"]          # the default, [0.36, 0.64]
+    assert "[0.36, 0.64]" in data["rule"]
