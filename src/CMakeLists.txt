@@ -62,13 +62,20 @@ target_link_libraries(chdqn_config PUBLIC chdqn_core yaml-cpp fmt::fmt
                                    PRIVATE nlohmann_json::nlohmann_json chdqn_options)
 
 # --- command line ----------------------------------------------------------------------------
-add_executable(chdqn
+# chdqn-torch is the program; `chdqn` is a libc-only launcher that execs it with SIGINT/SIGTERM
+# blocked, so a signal while LibTorch loads (0.2 s to seconds) reaches the handler - exit 3 -
+# instead of killing the process (cli/launcher.cpp).
+add_executable(chdqn-torch
   cli/main.cpp
   cli/cmd_replay.cpp
   cli/cmd_params.cpp
   cli/cmd_train.cpp
   cli/cmd_sweep.cpp
   cli/cmd_bench.cpp)
-target_link_libraries(chdqn PRIVATE chdqn_core chdqn_config chdqn_envs chdqn_version CLI11::CLI11
-                                    spdlog::spdlog nlohmann_json::nlohmann_json chdqn_options)
-set_target_properties(chdqn PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+target_link_libraries(chdqn-torch PRIVATE chdqn_core chdqn_config chdqn_envs chdqn_version
+                                          CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json
+                                          chdqn_options)
+add_executable(chdqn cli/launcher.cpp)
+target_link_libraries(chdqn PRIVATE chdqn_options)
+add_dependencies(chdqn chdqn-torch)
+set_target_properties(chdqn chdqn-torch PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

@@ -18,8 +18,8 @@
 int main(int argc, char** argv) {
   using namespace chdqn::cli;
   // Process-wide settings, once, here at the edge (nothing deeper changes them). The stop
-  // request comes first, before anything can be written: SIGINT/SIGTERM from now on end a
-  // training run with a checkpoint and exit 3.
+  // request comes first, before anything can be written: SIGINT/SIGTERM from now on (and from
+  // the launcher's exec on, cli/launcher.cpp) end a training run with a checkpoint and exit 3.
   chdqn::StopRequest::install();
   std::signal(SIGXFSZ,
               SIG_IGN);  // a file-size limit fails the write (a failed run), not the process
@@ -46,6 +46,8 @@ int main(int argc, char** argv) {
   }
   for (const Command& c : commands) {
     if (!c.app->parsed()) continue;
+    // Only training polls the stop request; every other command keeps the default actions.
+    if (c.app->get_name() != "train") chdqn::StopRequest::uninstall();
     try {
       return c.run();
     } catch (const std::exception& e) {  // one line, never a raw LibTorch backtrace

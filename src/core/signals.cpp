@@ -5,17 +5,39 @@
 
 namespace chdqn {
 namespace {
-std::atomic<int> g_signal{0};  // NOLINT: signal handlers can only reach static state
+std::atomic<int> g_signal{0};    // NOLINT: signal handlers can only reach static state
+struct sigaction g_previous[2];  // NOLINT: the actions install() replaced (SIGINT, SIGTERM)
+bool g_installed = false;        // NOLINT
 extern "C" void on_signal(int sig) { g_signal.store(sig); }
+constexpr int kSignals[2] = {SIGINT, SIGTERM};
+
+void set_mask(int how) {
+  sigset_t set;
+  sigemptyset(&set);
+  for (const int sig : kSignals) sigaddset(&set, sig);
+  sigprocmask(how, &set, nullptr);
+}
 }  // namespace
 
 void StopRequest::install() {
-  struct sigaction sa {};
-  sa.sa_handler = on_signal;
-  sigemptyset(&sa.sa_mask);
-  sa.sa_flags = 0;
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
+  if (!g_installed) {
+    struct sigaction sa {};
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    sa.sa_flags = SA_RESTART;  // a signal does not fail a read or write in progress
+    for (int i = 0; i < 2; ++i) sigaction(kSignals[i], &sa, &g_previous[i]);
+    g_installed = true;
+  }
+  set_mask(SIG_UNBLOCK);
+}
+
+void StopRequest::uninstall() {
+  if (g_installed) {
+    for (int i = 0; i < 2; ++i) sigaction(kSignals[i], &g_previous[i], nullptr);
+    g_installed = false;
+  }
+  set_mask(SIG_UNBLOCK);
+  if (const int sig = g_signal.load(); sig != 0) std::raise(sig);
 }
 
 bool StopRequest::requested() { return g_signal.load() != 0; }

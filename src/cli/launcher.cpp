@@ -1,0 +1,33 @@
+// chdqn: starts chdqn-torch (the program, next to this file) with SIGINT and SIGTERM blocked.
+//
+// LibTorch takes 0.2 s to seconds (on a loaded machine) to load and initialise before main()
+// runs; a SIGTERM in that window would kill the process with the default action (exit 143)
+// instead of reaching the handler that makes `chdqn train` exit 3. This launcher uses only libc,
+// so it blocks the two signals within a millisecond of exec; the mask survives execv, a signal
+// that arrives meanwhile stays pending, and chdqn-torch's main() delivers it to the handler
+// when it installs it (core/signals.h). The pid does not change (execv), so Slurm, the sweep
+// runner and the run-folder lock see one process.
+#include <signal.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <climits>
+#include <cstdio>
+#include <cstring>
+#include <string>
+
+int main(int /*argc*/, char** argv) {
+  sigset_t stop;
+  sigemptyset(&stop);
+  sigaddset(&stop, SIGINT);
+  sigaddset(&stop, SIGTERM);
+  sigprocmask(SIG_BLOCK, &stop, nullptr);
+
+  char self[PATH_MAX];
+  const ssize_t n = readlink("/proc/self/exe", self, sizeof(self) - 1);
+  std::string program = n > 0 ? std::string(self, static_cast<std::size_t>(n)) : argv[0];
+  program = program.substr(0, program.rfind('/') + 1) + "chdqn-torch";
+  execv(program.c_str(), argv);
+  std::fprintf(stderr, "chdqn: cannot run %s: %s\n", program.c_str(), std::strerror(errno));
+  return 1;
+}
