@@ -61,19 +61,6 @@ void atomic_write(const fs::path& path, const std::string& content) {
   }
 }
 
-void atomic_write_with(const fs::path& path, const std::function<void(const fs::path&)>& write) {
-  const fs::path tmp = path.string() + ".tmp";
-  try {
-    write(tmp);
-    fsync_path(tmp);
-    atomic_rename(tmp, path);
-  } catch (...) {
-    std::error_code ec;
-    fs::remove(tmp, ec);
-    throw;
-  }
-}
-
 std::string read_file(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw std::runtime_error(fmt::format("{}: cannot open file", path.string()));

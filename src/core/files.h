@@ -6,7 +6,6 @@
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
-#include <functional>
 #include <string>
 
 namespace chdqn {
@@ -18,11 +17,6 @@ void atomic_write(const std::filesystem::path& path, const std::string& content)
 // Creates (or replaces) `path` with `content` and fsyncs it; on failure removes `path` and
 // throws std::runtime_error naming it. The building block of atomic writes.
 void write_file_synced(const std::filesystem::path& path, const std::string& content);
-
-// Runs `write(tmp)` for tmp = `path` + ".tmp" (e.g. a library's save-to-file), fsyncs tmp and
-// renames it onto `path`; on any failure removes tmp and rethrows.
-void atomic_write_with(const std::filesystem::path& path,
-                       const std::function<void(const std::filesystem::path& tmp)>& write);
 
 // fsync()s a file or directory that already exists (throws on failure).
 void fsync_path(const std::filesystem::path& path);

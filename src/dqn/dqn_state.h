@@ -5,6 +5,7 @@
 #pragma once
 
 #include <numeric>
+#include <sstream>
 
 #include "core/files.h"
 #include "dqn/checkpoint.h"
@@ -118,8 +119,11 @@ void Dqn<Env>::save_model(int64_t k, const std::filesystem::path& file) {
     auto dst = single->parameters();
     for (std::size_t i = 0; i < src.size(); ++i) dst[i].copy_(src[i][k].unsqueeze(0));
   }
-  atomic_write_with(file,
-                    [&](const std::filesystem::path& tmp) { torch::save(single, tmp.string()); });
+  // Serialised in memory, then written like every other file: LibTorch's own file writer ends
+  // the process (std::terminate from a destructor) when a write fails, e.g. on a full disk.
+  std::ostringstream bytes;
+  torch::save(single, bytes);
+  atomic_write(file, std::move(bytes).str());
 }
 
 template <Environment Env>
