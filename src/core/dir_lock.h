@@ -23,7 +23,8 @@ class DirLock {
 
   // Creates `dir` (and its parents) if needed and takes the lock. On refusal returns nullopt
   // and sets `holder` to a description of who holds it ("pid 1234" or "another process").
-  // Throws std::runtime_error if the folder or lock file cannot be created.
+  // Throws std::runtime_error if the folder or lock file cannot be created. The lock is taken
+  // on the file that is at the path once it is held (one unlinked meanwhile does not count).
   static std::optional<DirLock> try_acquire(const std::filesystem::path& dir, std::string* holder);
 
   DirLock(DirLock&& other) noexcept;
@@ -33,6 +34,11 @@ class DirLock {
   ~DirLock();
 
   const std::filesystem::path& dir() const { return dir_; }
+
+  // Removes the lock file while the lock is still held (for a folder its writer made and leaves
+  // again empty); the lock ends when the object goes away. A writer that opened the file before
+  // is refused meanwhile, and one that locks it after that finds it unlinked and starts over.
+  void remove_file();
 
  private:
   DirLock(std::filesystem::path dir, int fd) : dir_(std::move(dir)), fd_(fd) {}

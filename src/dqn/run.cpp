@@ -30,7 +30,8 @@ PopulationRun::PopulationRun(std::vector<PreparedMember> members,
                              std::unique_ptr<Population> population, const TrainOptions& options)
     : pop_(std::move(population)),
       options_(options),
-      progress_(resolved_run_name(members.at(0).spec.config), options.quiet) {
+      progress_(resolved_run_name(members.at(0).spec.config), options.quiet),
+      start_(std::chrono::steady_clock::now()) {
   for (auto& p : members) {
     const uint64_t seed = p.spec.config.seed;
     members_.push_back(Member{.prepared = std::move(p), .eval_rng = Rng(seed, Stream::kEvalReset)});
@@ -70,6 +71,11 @@ void PopulationRun::open_files(int64_t k) {
   const fs::path& dir = m.prepared.dir;
   fs::create_directories(dir);
   const bool resumed = m.resume_curve_bytes >= 0;
+  if (resumed && m.prepared.resume_file.filename() == kPreviousCheckpointFile) {
+    // Resumed from the previous checkpoint: the latest one (damaged, or ahead of the step its
+    // population resumes from) must not become the "previous" one at the next save.
+    fs::remove(dir / kCheckpointFile);
+  }
   m.curve.emplace(dir / run_file::kCurve, kCurveHeader, resumed ? m.resume_curve_bytes : 0);
   m.eval.emplace(dir / run_file::kEval, kEvalHeader, resumed ? m.resume_eval_bytes : 0);
   atomic_write(dir / run_file::kConfig, m.prepared.spec.resolved_yaml);
@@ -94,8 +100,9 @@ void PopulationRun::visit_record(Member& m, StateIO& io) {
   io.field("history.wall_s", wall);
   if (io.applying()) m.history.wall_s = wall;
   io.field("rng.eval", m.eval_rng);
-  int64_t curve_bytes = m.curve ? m.curve->bytes() : 0;
-  int64_t eval_bytes = m.eval ? m.eval->bytes() : 0;
+  // Before its files are opened, a restored member's rows are those of its checkpoint.
+  int64_t curve_bytes = m.curve ? m.curve->bytes() : std::max<int64_t>(m.resume_curve_bytes, 0);
+  int64_t eval_bytes = m.eval ? m.eval->bytes() : std::max<int64_t>(m.resume_eval_bytes, 0);
   io.field("files.curve_bytes", curve_bytes);
   io.field("files.eval_bytes", eval_bytes);
   if (io.applying()) {  // rows written after the checkpoint (e.g. before a SIGKILL) are cut
@@ -206,25 +213,35 @@ void PopulationRun::finish(int64_t k, RunStatus status, const std::string& messa
     pop_->save_model(k, dir / run_file::kModel);
   }
   write_summary(m);
+  m.recorded = true;
   if (is_done(status)) {  // a finished run is never resumed
     for (const auto& f : checkpoint_files(dir)) fs::remove(f);
   }
 }
 
-// After a failure: every unfinished member is marked failed where a summary can still be
-// written; temporaries are removed; the last good checkpoints stay for --resume.
+// After a failure: every member whose outcome is not recorded yet - unfinished, or finishing
+// when the failure came (e.g. its model.pt could not be written) - is marked failed where a
+// summary can still be written; temporaries are removed; the last good checkpoints stay for
+// --resume.
 void PopulationRun::fail_all(const std::string& message) {
   for (Member& m : members_) {
     remove_temporaries(m.prepared.dir);
-    if (m.finished) continue;
+    if (m.recorded) continue;
     m.finished = true;
     m.status = RunStatus::kFailed;
     m.message = message;
     m.env_steps = pop_->global_step();
     m.gradient_updates = pop_->gradient_updates();
+    for (auto* csv : {&m.curve, &m.eval}) {
+      try {
+        if (*csv) (*csv)->sync();
+      } catch (const std::exception& e) {
+        spdlog::error("{}", one_line(e));
+      }
+    }
     try {
-      if (m.curve) m.curve->sync();
       write_summary(m);
+      m.recorded = true;
     } catch (const std::exception& e) {
       spdlog::error("{}: cannot write {} either: {}", m.prepared.dir.string(), run_file::kSummary,
                     one_line(e));
@@ -271,12 +288,16 @@ void PopulationRun::checkpoint_all() {
     if (m.finished) continue;
     m.curve->sync();
     m.eval->sync();
-    StateRecord record;
-    StateIO io = StateIO::capture(record);
-    pop_->visit_state(k, io);
-    visit_record(m, io);
-    save_checkpoint(m.prepared.dir, record);
+    save_checkpoint(m.prepared.dir, capture(k));
   }
+}
+
+StateRecord PopulationRun::capture(int64_t k) {
+  StateRecord record;
+  StateIO io = StateIO::capture(record);
+  pop_->visit_state(k, io);
+  visit_record(members_[k], io);
+  return record;
 }
 
 double PopulationRun::wall_now() const {

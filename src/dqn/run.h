@@ -38,6 +38,7 @@ struct PreparedMember {
   std::filesystem::path dir;
   DirLock* lock = nullptr;  // held by train() for the whole call
   std::optional<StateRecord> resume;
+  std::filesystem::path resume_file;  // the checkpoint file `resume` was read from
 };
 
 // Per-member history and counters: what summary.json is made of (checkpointed).
@@ -62,6 +63,9 @@ class PopulationRun final : private StepObserver {
   // Never throws for a problem of the run itself: it ends the members as `failed`.
   TrainResult run();
 
+  // Member k's checkpoint record as it stands (what checkpoint.pt gets).
+  StateRecord capture(int64_t k);
+
  private:
   struct Member {
     PreparedMember prepared;
@@ -71,7 +75,8 @@ class PopulationRun final : private StepObserver {
     std::optional<CsvFile> eval;
     int64_t resume_curve_bytes = -1;  // restored members: the rows that belong to the
     int64_t resume_eval_bytes = -1;   //   checkpoint (later rows are cut when files open)
-    bool finished = false;
+    bool finished = false;            // takes no further steps
+    bool recorded = false;            // its outcome is in summary.json
     RunStatus status = RunStatus::kPartial;
     std::string message;
     int64_t env_steps = 0;  // when it finished
@@ -87,7 +92,7 @@ class PopulationRun final : private StepObserver {
   void after_step();           // fixed-step evaluations, step budgets
   void evaluate(int64_t k, Rng& rng);
   void finish(int64_t k, RunStatus status, const std::string& message);
-  void fail_all(const std::string& message);
+  void fail_all(const std::string& message);  // every member not yet recorded: failed
   void checkpoint_all();
   void visit_record(Member& m, StateIO& io);
   void write_summary(const Member& m) const;

@@ -13,6 +13,8 @@
 
 #include "core/dir_lock.h"
 #include "core/errors.h"
+#include "core/runtime.h"
+#include "core/signals.h"
 #include "dqn/dqn_state.h"
 #include "dqn/resources.h"
 #include "dqn/run.h"
@@ -74,8 +76,9 @@ void check_memory(const std::vector<MemberSpec>& members, bool resume) {
   const RunConfig& c = members.front().config;
   const MemoryEstimate e = estimate_memory(c);
   const auto k = static_cast<int64_t>(members.size());
-  // Resuming holds every member's checkpoint (a copy of its replay rows) while restoring.
-  const int64_t need = e.total(k) + (resume ? k * e.replay_per_member : 0);
+  // Resuming holds every member's checkpoints (checkpoint.pt and checkpoint.prev.pt: two copies
+  // of its replay rows) while choosing and restoring.
+  const int64_t need = e.total(k) + (resume ? 2 * k * e.replay_per_member : 0);
   std::string source;
   const auto available = available_memory(&source);
   if (available && need > *available) {
@@ -99,11 +102,16 @@ bool has_run_files(const fs::path& dir) {
 
 int64_t record_step(const StateRecord& r) { return r.values().value("global_step", int64_t{-1}); }
 
+struct Checkpoint {
+  fs::path file;
+  StateRecord record;
+};
+
 // The intact checkpoints of a run folder that fit the member, newest first; an unusable one
 // is reported if another can be used. Throws BadInput if there are checkpoints but none can
 // be used, if one was made with another config, or if the budget is already spent.
-std::vector<StateRecord> usable_checkpoints(const MemberSpec& m, const fs::path& dir) {
-  std::vector<StateRecord> out;
+std::vector<Checkpoint> usable_checkpoints(const MemberSpec& m, const fs::path& dir) {
+  std::vector<Checkpoint> out;
   std::vector<std::string> problems;
   for (const auto& file : checkpoint_files(dir)) {
     StateRecord record;
@@ -133,7 +141,7 @@ std::vector<StateRecord> usable_checkpoints(const MemberSpec& m, const fs::path&
           steps_spent ? fmt::format("budget.steps={}", budget.steps)
                       : fmt::format("budget.episodes={}", budget.episodes)));
     }
-    out.push_back(std::move(record));
+    out.push_back({file, std::move(record)});
   }
   if (out.empty() && !problems.empty()) {
     throw BadInput(fmt::format("{}{}; no usable checkpoint: start over with --overwrite",
@@ -141,26 +149,34 @@ std::vector<StateRecord> usable_checkpoints(const MemberSpec& m, const fs::path&
                                problems.size() > 1 ? "; and " + problems.back() : ""));
   }
   for (const auto& p : problems) {
-    spdlog::warn("{}; resuming from {} (env step {})", p, (dir / kPreviousCheckpointFile).string(),
-                 record_step(out.front()));
+    spdlog::warn("{}; resuming from {} (env step {})", p, out.front().file.string(),
+                 record_step(out.front().record));
   }
   return out;
 }
 
 std::unique_ptr<Population> make_population(const RunConfig& config,
                                             const std::vector<uint64_t>& seeds) {
-  return visit_env(config.env, [&]<Environment E>() -> std::unique_ptr<Population> {
-    return std::make_unique<Dqn<E>>(config, seeds);
-  });
+  try {
+    return visit_env(config.env, [&]<Environment E>() -> std::unique_ptr<Population> {
+      return std::make_unique<Dqn<E>>(config, seeds);
+    });
+  } catch (const std::bad_alloc&) {  // the estimate was checked: the machine changed since
+    throw BadInput(fmt::format(
+        "out of memory allocating {} run{} of this config (estimated {}); train fewer seeds at "
+        "once, or lower dqn.replay_capacity or network.hidden",
+        seeds.size(), seeds.size() == 1 ? "" : "s",
+        format_bytes(estimate_memory(config).total(static_cast<int64_t>(seeds.size())))));
+  }
 }
 
 struct Pending {
   const MemberSpec* spec;
   fs::path dir;
   DirLock* lock;
-  std::vector<StateRecord> checkpoints;  // usable ones, newest first (none: a fresh start)
-  std::optional<StateRecord> chosen;
-  int64_t step() const { return chosen ? record_step(*chosen) : -1; }
+  std::vector<Checkpoint> checkpoints;  // usable ones, newest first (none: a fresh start)
+  std::optional<Checkpoint> chosen;
+  int64_t step() const { return chosen ? record_step(chosen->record) : -1; }
 };
 
 // Groups members into populations that can step in lockstep. The members of a population
@@ -171,7 +187,7 @@ struct Pending {
 std::vector<std::vector<Pending>> choose_groups(std::vector<Pending> pending) {
   std::map<int64_t, int> count;
   for (const auto& p : pending) {
-    for (const auto& r : p.checkpoints) ++count[record_step(r)];
+    for (const auto& c : p.checkpoints) ++count[record_step(c.record)];
   }
   int64_t shared = -1;
   int best = 0;
@@ -184,7 +200,7 @@ std::vector<std::vector<Pending>> choose_groups(std::vector<Pending> pending) {
   std::map<int64_t, std::vector<Pending>> by_step;
   for (auto& p : pending) {
     auto it = std::find_if(p.checkpoints.begin(), p.checkpoints.end(),
-                           [&](const StateRecord& r) { return record_step(r) == shared; });
+                           [&](const Checkpoint& c) { return record_step(c.record) == shared; });
     if (it == p.checkpoints.end()) it = p.checkpoints.begin();
     if (it != p.checkpoints.end()) p.chosen = std::move(*it);
     p.checkpoints.clear();
@@ -198,48 +214,39 @@ std::vector<std::vector<Pending>> choose_groups(std::vector<Pending> pending) {
   return groups;
 }
 
-}  // namespace
-
-TrainResult train(const std::vector<MemberSpec>& members, const TrainOptions& options) {
-  // ---- phase 1: check everything; nothing is written but the lock files.
-  check_population(members);
-  check_memory(members, options.resume);
-
-  std::vector<std::unique_ptr<DirLock>> locks;
-  std::vector<fs::path> created;  // folders this call made; removed again if phase 1 fails
-  struct CleanUp {
-    std::vector<std::unique_ptr<DirLock>>* locks;
-    std::vector<fs::path>* created;
-    bool armed = true;
-    ~CleanUp() {
-      if (!armed) return;
-      std::vector<fs::path> dirs;
-      for (const auto& l : *locks) dirs.push_back(l->dir());
-      locks->clear();
-      std::error_code ec;
-      for (const auto& d : dirs) {
-        if (std::find(created->begin(), created->end(), d) != created->end()) {
-          fs::remove(d / DirLock::kFileName, ec);
-        }
-      }
-      // Folders this call created, innermost first, if they are empty now.
-      std::vector<fs::path> made = *created;
-      std::sort(made.begin(), made.end(), [](const fs::path& a, const fs::path& b) {
-        return a.string().size() > b.string().size();
-      });
-      for (const auto& d : made) {
-        if (fs::is_directory(d, ec) && fs::is_empty(d, ec)) fs::remove(d, ec);
-      }
+// The run-folder locks of phase 1. Unless phase 2 begins (keep()), the destructor puts the
+// file system back as it was: the lock files and folders this call created are removed - each
+// lock file while its lock is still held, so no other writer locks a file about to disappear
+// (DirLock checks that the file it locked is still the one at the path) - and the locks are
+// released.
+class FolderLocks {
+ public:
+  FolderLocks() = default;
+  FolderLocks(const FolderLocks&) = delete;
+  FolderLocks& operator=(const FolderLocks&) = delete;
+  ~FolderLocks() {
+    if (keep_) return;
+    for (auto& h : held_) {
+      if (h.made_file) h.lock->remove_file();
     }
-  } cleanup{&locks, &created};
-
-  TrainResult total;
-  std::vector<Pending> pending;
-  for (const MemberSpec& m : members) {
-    const fs::path dir = run_dir(m);
-    for (fs::path d = dir; !d.empty() && !fs::exists(d); d = d.parent_path()) {
-      created.push_back(d);  // the folders this call creates
+    held_.clear();
+    std::sort(made_dirs_.begin(), made_dirs_.end(), [](const fs::path& a, const fs::path& b) {
+      return a.string().size() > b.string().size();  // innermost first
+    });
+    std::error_code ec;
+    for (const auto& d : made_dirs_) {
+      if (fs::is_directory(d, ec) && fs::is_empty(d, ec)) fs::remove(d, ec);
     }
+  }
+
+  // Locks `dir` (creating it); throws BadInput naming the folder and the holder if another
+  // writer holds it.
+  DirLock& acquire(const fs::path& dir) {
+    std::error_code ec;
+    for (fs::path d = dir; !d.empty() && !fs::exists(d, ec) && !ec; d = d.parent_path()) {
+      made_dirs_.push_back(d);
+    }
+    const bool made_file = !fs::exists(dir / DirLock::kFileName, ec);
     std::string holder;
     auto lock = DirLock::try_acquire(dir, &holder);
     if (!lock) {
@@ -247,49 +254,101 @@ TrainResult train(const std::vector<MemberSpec>& members, const TrainOptions& op
           "{} is being written by another chdqn process ({}); wait for it to finish, or stop it",
           dir.string(), holder));
     }
-    locks.push_back(std::make_unique<DirLock>(std::move(*lock)));
-    const RunStatus status = read_run_status(dir);
-    if (has_run_files(dir) && !options.resume && !options.overwrite) {
-      throw BadInput(fmt::format(
-          "{} already holds a run ({}); pass --resume to continue it or --overwrite to start over",
-          dir.string(), to_string(status)));
-    }
-    if (options.resume && is_done(status)) {
-      total.members.push_back(MemberResult{.run_dir = dir.string(),
-                                           .status = status,
-                                           .skipped = true,
-                                           .message = "already " + to_string(status)});
-      continue;
-    }
-    Pending p{.spec = &m, .dir = dir, .lock = locks.back().get()};
-    if (options.resume) p.checkpoints = usable_checkpoints(m, dir);
-    pending.push_back(std::move(p));
+    held_.push_back({std::make_unique<DirLock>(std::move(*lock)), made_file});
+    return *held_.back().lock;
   }
 
+  std::vector<fs::path> dirs() const {
+    std::vector<fs::path> out;
+    for (const auto& h : held_) out.push_back(h.lock->dir());
+    return out;
+  }
+  void keep() { keep_ = true; }
+
+ private:
+  struct Held {
+    std::unique_ptr<DirLock> lock;
+    bool made_file;  // the lock file did not exist before
+  };
+  std::vector<Held> held_;
+  std::vector<fs::path> made_dirs_;
+  bool keep_ = false;
+};
+
+}  // namespace
+
+TrainResult train(const std::vector<MemberSpec>& members, const TrainOptions& options) {
+  // ---- phase 1: check everything; nothing is written but the lock files (and their folders),
+  // which `locks` removes again unless phase 2 begins.
+  FolderLocks locks;
+  TrainResult total;
   std::vector<std::unique_ptr<PopulationRun>> runs;
-  for (auto& group : choose_groups(std::move(pending))) {
-    std::vector<PreparedMember> prepared;
-    std::vector<uint64_t> seeds;
-    for (auto& p : group) {
-      seeds.push_back(p.spec->config.seed);
-      prepared.push_back(PreparedMember{
-          .spec = *p.spec, .dir = p.dir, .lock = p.lock, .resume = std::move(p.chosen)});
+  std::vector<fs::path> to_run;
+  try {
+    check_population(members);
+    check_memory(members, options.resume);
+    std::vector<Pending> pending;
+    for (const MemberSpec& m : members) {
+      const fs::path dir = run_dir(m);
+      DirLock& lock = locks.acquire(dir);
+      const RunStatus status = read_run_status(dir);
+      if (has_run_files(dir) && !options.resume && !options.overwrite) {
+        throw BadInput(fmt::format(
+            "{} already holds a run ({}); pass --resume to continue it or --overwrite to start "
+            "over",
+            dir.string(), to_string(status)));
+      }
+      if (options.resume && is_done(status)) {
+        total.members.push_back(MemberResult{.run_dir = dir.string(),
+                                             .status = status,
+                                             .skipped = true,
+                                             .message = "already " + to_string(status)});
+        continue;
+      }
+      Pending p{.spec = &m, .dir = dir, .lock = &lock};
+      if (options.resume) p.checkpoints = usable_checkpoints(m, dir);
+      to_run.push_back(dir);
+      pending.push_back(std::move(p));
     }
-    try {
+
+    for (auto& group : choose_groups(std::move(pending))) {
+      std::vector<PreparedMember> prepared;
+      std::vector<uint64_t> seeds;
+      for (auto& p : group) {
+        seeds.push_back(p.spec->config.seed);
+        PreparedMember member{.spec = *p.spec, .dir = p.dir, .lock = p.lock};
+        if (p.chosen) {
+          member.resume = std::move(p.chosen->record);
+          member.resume_file = p.chosen->file;
+        }
+        prepared.push_back(std::move(member));
+      }
       runs.push_back(std::make_unique<PopulationRun>(
           std::move(prepared), make_population(group.front().spec->config, seeds), options));
-    } catch (const CheckpointMismatch& e) {
-      throw BadInput(e.what());
-    } catch (const c10::Error& e) {
-      throw BadInput(e.what_without_backtrace());
     }
+  } catch (const ConfigError&) {
+    throw;
+  } catch (const BadInput&) {
+    throw;
+  } catch (const std::exception& e) {  // a folder that cannot be made, a file cut short, ...
+    throw BadInput(one_line(e));
   }
-  cleanup.armed = false;
+  if (StopRequest::requested()) {  // a signal before the first write: stop, nothing written
+    for (const auto& dir : to_run) {
+      total.members.push_back(MemberResult{
+          .run_dir = dir.string(),
+          .status = RunStatus::kInterrupted,
+          .message = fmt::format("signal {} before training started; nothing was written",
+                                 StopRequest::signal_number())});
+    }
+    return total;
+  }
+  locks.keep();
 
   // ---- phase 2: write and train.
   if (options.overwrite) {
-    for (const auto& lock : locks) {
-      for (const auto& entry : fs::directory_iterator(lock->dir())) {
+    for (const auto& dir : locks.dirs()) {
+      for (const auto& entry : fs::directory_iterator(dir)) {
         if (entry.path().filename() != DirLock::kFileName) fs::remove_all(entry.path());
       }
     }
