@@ -306,7 +306,13 @@ TrainResult train(const std::vector<MemberSpec>& members, const TrainOptions& op
         continue;
       }
       Pending p{.spec = &m, .dir = dir, .lock = &lock};
-      if (options.resume) p.checkpoints = usable_checkpoints(m, dir);
+      if (options.resume) {
+        p.checkpoints = usable_checkpoints(m, dir);
+        if (p.checkpoints.empty() && has_run_files(dir)) {
+          spdlog::warn("{} ({}) has no checkpoint to resume from: starting it over", dir.string(),
+                       to_string(status));
+        }
+      }
       to_run.push_back(dir);
       pending.push_back(std::move(p));
     }
