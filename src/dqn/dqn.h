@@ -42,6 +42,17 @@
 
 namespace chdqn {
 
+// The loss of each member's minibatch from its TD errors td = Q(s, a; theta) - y ([K, B] -> [K]):
+// the mean of td^2 (mse), or of Huber's 0.5 td^2 within delta and delta (|td| - delta / 2)
+// beyond. Written on the TD error rather than with torch::huber_loss(q, y), which saves its
+// target y for backward - and y, built under InferenceMode, cannot be saved.
+inline torch::Tensor td_loss(const torch::Tensor& td, LossKind loss, double huber_delta) {
+  if (loss == LossKind::kMse) return td.square().mean(1);
+  const torch::Tensor a = td.abs();
+  return torch::where(a <= huber_delta, 0.5 * td.square(), huber_delta * (a - 0.5 * huber_delta))
+      .mean(1);
+}
+
 template <Environment Env>
 class Dqn final : public Population {
  public:
@@ -283,16 +294,7 @@ void Dqn<Env>::train_step() {
   const torch::Tensor y = td_targets(batch);
   const torch::Tensor q_sa =
       policy_->head(batch.phi).gather(2, batch.action.unsqueeze(2)).squeeze(2);  // [K, B]
-  const torch::Tensor td = q_sa - y;
-  torch::Tensor per_member;  // [K]
-  if (q.loss == LossKind::kMse) {
-    per_member = td.square().mean(1);
-  } else {  // Huber on the TD error: quadratic within delta, linear beyond
-    const torch::Tensor a = td.abs();
-    per_member = torch::where(a <= q.huber_delta, 0.5 * td.square(),
-                              q.huber_delta * (a - 0.5 * q.huber_delta))
-                     .mean(1);
-  }
+  const torch::Tensor per_member = td_loss(q_sa - y, q.loss, q.huber_delta);     // [K]
   policy_flat_->zero_grad();
   per_member.sum().backward();
   if (q.max_grad_norm > 0) {  // clip each member's gradient norm
