@@ -31,13 +31,25 @@ target_compile_definitions(chdqn_core_tests PRIVATE
 add_dependencies(chdqn_core_tests chdqn)
 
 chdqn_test_group(chdqn_core_tests nets "[nets]")
-target_sources(chdqn_core_tests PRIVATE test_config.cpp test_dqn.cpp test_resume.cpp)
+target_sources(chdqn_core_tests PRIVATE test_config.cpp test_dqn.cpp test_resume.cpp test_runs.cpp)
 target_link_libraries(chdqn_core_tests PRIVATE chdqn_config)
 target_compile_definitions(chdqn_core_tests PRIVATE CHDQN_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
 chdqn_test_group(chdqn_core_tests config "[config]")
 chdqn_test_group(chdqn_core_tests dqn "[dqn]")
 chdqn_test_group(chdqn_core_tests resume "[resume]")
+# Run folders that cannot be corrupted (tests/test_runs.cpp): one group per concern, so ctest -j
+# spreads them over the cores.
+chdqn_test_group(chdqn_core_tests runs.lock "[runs][lock]")
+chdqn_test_group(chdqn_core_tests runs.checkpoint "[runs][checkpoint]")
+chdqn_test_group(chdqn_core_tests runs.disk "[runs][disk]")
+chdqn_test_group(chdqn_core_tests runs.signal "[runs][signal]")
+chdqn_test_group(chdqn_core_tests runs.sizes "[runs][sizes]")
+chdqn_test_group(chdqn_core_tests runs.phase "[runs][phase]")
+chdqn_test_group(chdqn_core_tests runs.options "[runs][options]")
+chdqn_test_group(chdqn_core_tests runs.state "[runs][huber],[runs][adam],[runs][state]")
+set_tests_properties(runs.lock runs.checkpoint runs.disk runs.signal runs.sizes runs.phase
+                     runs.options runs.state PROPERTIES TIMEOUT 600)
 
 # The report scripts (Debian's python3 + numpy + matplotlib + pytest) and the sweep runner.
 add_test(NAME scripts COMMAND /usr/bin/python3 -m pytest -q ${CMAKE_SOURCE_DIR}/scripts/tests

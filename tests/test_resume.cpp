@@ -1,7 +1,8 @@
 // Checkpoint and resume with real signals: a run stopped by SIGTERM (how Slurm preempts) or
-// killed by SIGKILL after a checkpoint, then resumed, produces exactly the rows of a run that
-// was never interrupted; corrupt or mismatched checkpoints are refused without touching the
-// run folder.
+// killed by SIGKILL after a checkpoint, then resumed, produces exactly the rows and the final
+// weights of a run that was never interrupted; corrupt or mismatched checkpoints are refused
+// without touching the run folder. (tests/test_runs.cpp: locks, checkpoint fallbacks, budgets,
+// write failures, early signals.)
 #include <filesystem>
 #include <string>
 
@@ -65,6 +66,9 @@ TEST_CASE("SIGTERM checkpoints and exits 3; --resume finishes with the same curv
   CHECK(test::without_last_column(test::slurp(run / "curve.csv")) == ref);
   CHECK_THAT(test::slurp(run / "summary.json"), Catch::Contains("\"status\": \"completed\""));
   CHECK_FALSE(fs::exists(run / "checkpoint.pt"));
+  // The final weights are the uninterrupted run's bit for bit (model.pt is written
+  // deterministically): the policy, the target and Adam's moments and step count all resumed.
+  CHECK(test::slurp(run / "model.pt") == test::slurp(tmp.path() / "ref" / kRun / "model.pt"));
 }
 
 TEST_CASE("SIGKILL after a checkpoint: --resume cuts the extra rows and gives the same curve",
@@ -83,6 +87,7 @@ TEST_CASE("SIGKILL after a checkpoint: --resume cuts the extra rows and gives th
   CHECK(test::without_last_column(test::slurp(run / "curve.csv")) == ref);
   CHECK(test::without_last_column(test::slurp(run / "eval.csv")) ==
         test::without_last_column(test::slurp(tmp.path() / "ref" / kRun / "eval.csv")));
+  CHECK(test::slurp(run / "model.pt") == test::slurp(tmp.path() / "ref" / kRun / "model.pt"));
 }
 
 TEST_CASE("a corrupt or mismatched checkpoint is refused and nothing is overwritten", "[resume]") {

@@ -1,12 +1,18 @@
-// Helpers shared by the test files: fresh temporary directories, running the `chdqn` binary,
-// reading files.
+// Helpers shared by the test files: fresh temporary directories, running the `chdqn` binary
+// (with resource limits where a test needs them), reading files and whole folders.
+//
+// CHDQN_TEST_BINARY=/path/to/chdqn in the environment runs the command-line tests against
+// another binary (e.g. an older build, to show that a test fails there).
 #pragma once
 
 #include <fcntl.h>
+#include <pthread.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <chrono>
 #include <functional>
 #include <thread>
@@ -16,13 +22,17 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <string>
 
 namespace chdqn::test {
 
 inline const std::string kData = CHDQN_TEST_DATA;
-inline const std::string kBinary = CHDQN_BINARY;
+inline const std::string kBinary = [] {
+  const char* other = std::getenv("CHDQN_TEST_BINARY");
+  return other != nullptr && *other != 0 ? std::string(other) : std::string(CHDQN_BINARY);
+}();
 
 // A new empty directory under the system temp dir, removed when the object goes away.
 class TempDir {
@@ -64,20 +74,58 @@ inline int run_cli(const std::string& args, std::string* output = nullptr) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
-// Starts `chdqn args...` as a child process with output to `log`; returns its pid.
-inline pid_t spawn_cli(const std::vector<std::string>& args, const std::string& log) {
+// Limits for a child process (setrlimit before exec); -1: inherited.
+struct SpawnLimits {
+  int64_t file_size = -1;      // RLIMIT_FSIZE in bytes: a longer write fails with EFBIG
+  int64_t address_space = -1;  // RLIMIT_AS in bytes: a safety net for tests of huge sizes
+};
+
+// Starts `chdqn args...` as a child process with output to `log`; returns its pid once the
+// child has exec'd the binary (so the caller's clock and signals meet the binary, not the
+// forked copy of the test).
+inline pid_t spawn_cli(const std::vector<std::string>& args, const std::string& log,
+                       const SpawnLimits& limits = {}) {
+  std::vector<char*> argv;  // built before fork: the child only makes system calls
+  argv.push_back(const_cast<char*>(kBinary.c_str()));
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  int exec_pipe[2];
+  if (::pipe2(exec_pipe, O_CLOEXEC) != 0) return -1;
+  // Signals stay blocked from fork to exec: the forked copy of the test still has Catch2's
+  // handlers, which must never run in it.
+  sigset_t stop, old;
+  sigemptyset(&stop);
+  sigaddset(&stop, SIGINT);
+  sigaddset(&stop, SIGTERM);
+  ::pthread_sigmask(SIG_BLOCK, &stop, &old);
   const pid_t pid = ::fork();
   if (pid == 0) {
+    ::close(exec_pipe[0]);
+    for (const int sig : {SIGINT, SIGTERM, SIGSEGV, SIGABRT, SIGFPE, SIGILL})
+      ::signal(sig, SIG_DFL);
     const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     ::dup2(fd, 1);
     ::dup2(fd, 2);
-    std::vector<char*> argv;
-    argv.push_back(const_cast<char*>(kBinary.c_str()));
-    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
+    if (limits.file_size >= 0) {
+      const rlimit r{static_cast<rlim_t>(limits.file_size), static_cast<rlim_t>(limits.file_size)};
+      ::setrlimit(RLIMIT_FSIZE, &r);
+      ::signal(SIGXFSZ, SIG_IGN);  // a write past the limit fails instead of killing the child
+    }
+    if (limits.address_space >= 0) {
+      const rlimit r{static_cast<rlim_t>(limits.address_space),
+                     static_cast<rlim_t>(limits.address_space)};
+      ::setrlimit(RLIMIT_AS, &r);
+    }
+    ::sigprocmask(SIG_SETMASK, &old, nullptr);  // the binary starts with the caller's mask
     ::execv(kBinary.c_str(), argv.data());
     ::_exit(127);
   }
+  ::pthread_sigmask(SIG_SETMASK, &old, nullptr);
+  ::close(exec_pipe[1]);
+  char c;
+  while (::read(exec_pipe[0], &c, 1) < 0 && errno == EINTR) {
+  }  // EOF: the child has exec'd (or exited)
+  ::close(exec_pipe[0]);
   return pid;
 }
 
@@ -98,6 +146,56 @@ inline bool wait_for(const std::function<bool()>& done, double seconds = 60) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   return done();
+}
+
+// Runs `chdqn args...` to the end; returns the exit code (128 + signal if killed) and the
+// output (stdout + stderr).
+inline int run_cli(const std::vector<std::string>& args, std::string* output,
+                   const SpawnLimits& limits = {}) {
+  TempDir tmp;
+  const std::string log = tmp / "out.txt";
+  const int code = wait_child(spawn_cli(args, log, limits));
+  if (output != nullptr) *output = slurp(log);
+  return code;
+}
+
+// Whether process `pid` has a handler installed for `sig` (SigCgt in /proc/<pid>/status).
+inline bool catches_signal(pid_t pid, int sig) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("SigCgt:", 0) == 0) {
+      return ((std::stoull(line.substr(7), nullptr, 16) >> (sig - 1)) & 1U) != 0;
+    }
+  }
+  return false;
+}
+
+// Every file under `dir` (relative path -> content), to show that a command touched nothing.
+// The lock file's content (the pid of the last writer) is left out: only its presence counts.
+inline std::map<std::string, std::string> snapshot(const std::filesystem::path& dir) {
+  std::map<std::string, std::string> files;
+  if (!std::filesystem::exists(dir)) return files;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(dir)) {
+    const std::string rel = std::filesystem::relative(e.path(), dir).string();
+    if (e.is_directory()) {
+      files[rel + "/"] = "";
+    } else {
+      files[rel] = e.path().filename() == ".lock" ? "" : slurp(e.path());
+    }
+  }
+  return files;
+}
+
+// Non-empty lines of a text.
+inline std::vector<std::string> lines_of(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (!line.empty()) out.push_back(line);
+  }
+  return out;
 }
 
 inline int count_lines(const std::filesystem::path& path) {
