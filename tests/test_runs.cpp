@@ -449,17 +449,19 @@ TEST_CASE(
     "std::bad_alloc",
     "[runs][cli][sizes]") {
   // `estimate`: the message must carry the memory estimate (values per-key limits accept);
-  // otherwise a per-key limit may refuse the value first (naming the key).
+  // otherwise a per-key limit may refuse the value first, as a config error naming the key.
   struct Case {
     std::vector<std::string> args;
     std::string names;  // what the message must name if it is not the estimate
     bool estimate;
   };
-  const Case c = GENERATE(Case{{"--set", "network.hidden=[100000000]"}, "network.hidden", false},
-                          Case{{"--set", "network.hidden=[65536,65536,65536]"}, "", true},
-                          Case{{"--set", "dqn.replay_capacity=2000000000"}, "", true},
-                          Case{{"--seeds", "0-99999"}, "", true},
-                          Case{{"--seeds", "0-100000"}, "--seeds", false});
+  const Case c = GENERATE(
+      Case{{"--set", "network.hidden=[100000000]"}, "network.hidden", false},
+      Case{{"--set", "network.hidden=[65536,65536,65536]"}, "", true},
+      // 4e18 parameters: an estimate that wrapped around int64 let it through to the allocator
+      Case{{"--set", "network.hidden=[2000000000,2000000000]"}, "network.hidden", false},
+      Case{{"--set", "dqn.replay_capacity=2000000000"}, "", true},
+      Case{{"--seeds", "0-99999"}, "", true}, Case{{"--seeds", "0-100000"}, "--seeds", false});
   CAPTURE(c.args);
   test::TempDir tmp;
   std::vector<std::string> args = {"train", "--config", kConfig, "--out", tmp / "out", "--quiet"};
@@ -477,8 +479,10 @@ TEST_CASE(
   CHECK(seconds < 20);  // measured: ~1 s; the limit leaves room for a loaded machine
   check_no_backtrace(out);
   CHECK(test::lines_of(out).size() == 1);
-  if (c.estimate || !Contains(c.names).match(out)) {
-    CHECK_THAT(out, Contains("need about") && Contains("available"));
+  if (c.estimate || !Contains("config error").match(out)) {
+    CHECK_THAT(out, Contains(" about ") && Contains(" is available"));
+  } else {
+    CHECK_THAT(out, Contains("config error: ") && Contains(c.names));
   }
   CHECK(test::snapshot(tmp.path() / "out").empty());
 }

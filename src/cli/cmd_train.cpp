@@ -57,21 +57,6 @@ std::vector<uint64_t> parse_seeds(const std::string& text) {
   return out;
 }
 
-// The memory check of train(), early: refusing 100,000 seeds must not first build 100,000
-// resolved configs.
-void check_memory_for(const RunConfig& config, int64_t population) {
-  const MemoryEstimate e = estimate_memory(config);
-  std::string source;
-  const auto available = available_memory(&source);
-  if (available && e.total(population) > *available) {
-    throw BadInput(fmt::format(
-        "{} run{} of this config need about {} ({} per run) but only {} is available ({}); train "
-        "fewer seeds at once, or lower dqn.replay_capacity or network.hidden",
-        population, population == 1 ? "" : "s", format_bytes(e.total(population)),
-        format_bytes(e.per_member()), format_bytes(*available), source));
-  }
-}
-
 struct TrainArgs {
   std::string config;
   std::vector<std::string> sets;
@@ -101,7 +86,9 @@ int run_train(const TrainArgs& a) {
           fmt::format("'{}' must contain {{seed}} to train several seeds", base.run_name),
           a.config);
     }
-    check_memory_for(base, static_cast<int64_t>(seeds.size()));  // before building K members
+    // train() checks it too; here, before building K members (100,000 seeds must not first
+    // build 100,000 resolved configs).
+    check_memory(base, static_cast<int64_t>(seeds.size()), a.resume);
     for (const uint64_t s : seeds) {
       RunConfig c = base;
       c.seed = s;

@@ -8,6 +8,7 @@
 
 #include <fmt/format.h>
 
+#include "dqn/train.h"
 #include "envs/registry.h"
 #include "nets/basis.h"
 
@@ -71,6 +72,14 @@ std::vector<int64_t> hidden_sizes(const RunConfig& c) {
 
 int64_t network_parameters(const RunConfig& c) {
   return mlp_parameters(feature_dim(c, env_spec(c.env).obs_dim), hidden_sizes(c), num_actions(c));
+}
+
+int64_t MemoryEstimate::per_member() const {
+  return sat_add(replay_per_member, networks_per_member);
+}
+
+int64_t MemoryEstimate::total(int64_t population) const {
+  return sat_add(sat_add(process, sat_mul(population, per_member())), checkpoint_transient);
 }
 
 MemoryEstimate estimate_memory(const RunConfig& c) {
@@ -138,8 +147,30 @@ std::optional<int64_t> available_memory(std::string* source) {
   return best;
 }
 
+void check_memory(const RunConfig& config, int64_t population, bool resume) {
+  const MemoryEstimate e = estimate_memory(config);
+  // Resuming holds every member's checkpoints (checkpoint.pt and checkpoint.prev.pt: two copies
+  // of its replay rows) while choosing and restoring.
+  const int64_t reading = resume ? sat_mul(2 * population, e.replay_per_member) : 0;
+  const int64_t need = sat_add(e.total(population), reading);
+  std::string source;
+  const auto available = available_memory(&source);
+  if (!available || need <= *available) return;
+  throw BadInput(fmt::format(
+      "{} run{} of this config need{} about {}: {} per run (replay memory {}, networks {}), {} "
+      "while saving a checkpoint{}, {} for LibTorch; only {} is available ({}); train fewer "
+      "seeds at once, or lower dqn.replay_capacity or network.hidden",
+      population, population == 1 ? "" : "s", population == 1 ? "s" : "", format_bytes(need),
+      format_bytes(e.per_member()), format_bytes(e.replay_per_member),
+      format_bytes(e.networks_per_member), format_bytes(e.checkpoint_transient),
+      resume ? fmt::format(", {} while reading the checkpoints", format_bytes(reading)) : "",
+      format_bytes(e.process), format_bytes(*available), source));
+}
+
 std::string format_bytes(int64_t bytes) {
+  if (bytes == std::numeric_limits<int64_t>::max()) return "9.2+ EB";  // saturated
   const double b = static_cast<double>(bytes);
+  if (b >= 1e18) return fmt::format("{:.3g} EB", b / 1e18);
   if (b >= 1e15) return fmt::format("{:.3g} PB", b / 1e15);
   if (b >= 1e12) return fmt::format("{:.3g} TB", b / 1e12);
   if (b >= 1e9) return fmt::format("{:.3g} GB", b / 1e9);

@@ -34,12 +34,15 @@ struct MemoryEstimate {
   int64_t networks_per_member = 0;   // policy, target, gradients, Adam moments, activations
   int64_t checkpoint_transient = 0;  // a member's state copied and serialised while saving
   int64_t process = 0;               // LibTorch and the program itself
-  int64_t per_member() const { return replay_per_member + networks_per_member; }
-  int64_t total(int64_t population) const {
-    return process + population * per_member() + checkpoint_transient;
-  }
+  // Saturating (an absurd config gives INT64_MAX, never a wrapped, small number).
+  int64_t per_member() const;
+  int64_t total(int64_t population) const;
 };
 MemoryEstimate estimate_memory(const RunConfig& config);
+
+// Throws BadInput (dqn/train.h) with the estimate and its parts if `population` runs of the
+// config (resuming: reading their checkpoints too) need more memory than is available.
+void check_memory(const RunConfig& config, int64_t population, bool resume);
 
 // Memory this process may still use: the smaller of /proc/meminfo's MemAvailable and the
 // cgroup's limit minus its usage; `source` says which. nullopt if neither can be read.

@@ -72,26 +72,6 @@ void check_population(const std::vector<MemberSpec>& members) {
   }
 }
 
-void check_memory(const std::vector<MemberSpec>& members, bool resume) {
-  const RunConfig& c = members.front().config;
-  const MemoryEstimate e = estimate_memory(c);
-  const auto k = static_cast<int64_t>(members.size());
-  // Resuming holds every member's checkpoints (checkpoint.pt and checkpoint.prev.pt: two copies
-  // of its replay rows) while choosing and restoring.
-  const int64_t need = e.total(k) + (resume ? 2 * k * e.replay_per_member : 0);
-  std::string source;
-  const auto available = available_memory(&source);
-  if (available && need > *available) {
-    throw BadInput(fmt::format(
-        "{} run{} of this config need about {} ({} per run: replay memory {}, networks {}; plus "
-        "{} for LibTorch and checkpoints) but only {} is available ({}); train fewer seeds at "
-        "once, or lower dqn.replay_capacity or network.hidden",
-        k, k == 1 ? "" : "s", format_bytes(need), format_bytes(e.per_member()),
-        format_bytes(e.replay_per_member), format_bytes(e.networks_per_member),
-        format_bytes(e.process + e.checkpoint_transient), format_bytes(*available), source));
-  }
-}
-
 bool has_run_files(const fs::path& dir) {
   std::error_code ec;
   for (const auto& entry : fs::directory_iterator(dir, ec)) {
@@ -286,7 +266,7 @@ TrainResult train(const std::vector<MemberSpec>& members, const TrainOptions& op
   std::vector<fs::path> to_run;
   try {
     check_population(members);
-    check_memory(members, options.resume);
+    check_memory(members.front().config, static_cast<int64_t>(members.size()), options.resume);
     std::vector<Pending> pending;
     for (const MemberSpec& m : members) {
       const fs::path dir = run_dir(m);
