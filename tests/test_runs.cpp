@@ -19,6 +19,7 @@
 #include <nlohmann/json.hpp>
 
 #include "config/yaml_config.h"
+#include "core/dir_lock.h"
 #include "dqn/dqn_state.h"
 #include "dqn/run.h"
 #include "dqn/train.h"
@@ -186,6 +187,25 @@ TEST_CASE(
   CHECK(curve_of(run) == ref.curve);
   CHECK(eval_of(run) == ref.eval);
   CHECK(summary_of(run).at("status") == "completed");
+}
+
+TEST_CASE("DirLock: one holder per folder, even within a process; the holder's pid for the "
+          "refused; a removed lock file is made anew",
+          "[runs][lock]") {
+  test::TempDir tmp;
+  const fs::path dir = tmp.path() / "a/b";
+  std::string holder;
+  auto first = DirLock::try_acquire(dir, &holder);
+  REQUIRE(first);
+  CHECK(test::slurp(dir / ".lock") == std::to_string(::getpid()) + "\n");
+  CHECK_FALSE(DirLock::try_acquire(dir, &holder));  // open-file-description locks: per open()
+  CHECK(holder == "pid " + std::to_string(::getpid()));
+  first->remove_file();  // still held: a writer that opened the file before is refused
+  CHECK_FALSE(fs::exists(dir / ".lock"));
+  first.reset();
+  auto second = DirLock::try_acquire(dir, &holder);
+  REQUIRE(second);
+  CHECK(fs::exists(dir / ".lock"));
 }
 
 // ---- 2. checkpoints: checksums, fallback, budgets ------------------------------------------
