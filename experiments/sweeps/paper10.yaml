@@ -17,7 +17,7 @@ models:
 seeds: 10                 # seeds 0..9
 overrides: {}
 grid: {}
-# --quick: a smoke test of the whole pipeline (about two minutes on 2 cores), not results.
+# --quick: a smoke test of the whole pipeline (under a minute on 2 cores: 51 s with the report, measured under load), not results.
 quick:
   budget.episodes: 0
   budget.steps: 2500
