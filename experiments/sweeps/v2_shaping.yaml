@@ -1,4 +1,4 @@
-# The v2 study's shaping check (docs/protocol.md, "Acrobot's shaping"): the MLP and Ch-DQN
+# The v2 study's shaping check (docs/protocol.md, "Environments"): the MLP and Ch-DQN
 # N = 8 on Acrobot with true potential-based shaping (F = gamma Phi(s') - Phi(s), Phi = 0.1 x
 # tip height, Phi(terminal) = 0), seeds 0-29, with the hyperparameters chosen for them under
 # the paper's additive bonus (experiments/tuned/v2.yaml). Does any Acrobot verdict depend on
