@@ -5,8 +5,8 @@
 #include <fstream>
 #include <string>
 
-#include <catch2/catch.hpp>
 #include <fmt/format.h>
+#include <catch2/catch.hpp>
 
 #include "config/sweep.h"
 #include "config/sweep_progress.h"
@@ -39,8 +39,12 @@ std::vector<std::string> job(const std::string& env, int64_t est_steps, int64_t 
                              const std::vector<std::string>& dirs, double est_seconds = 99) {
   std::string joined;
   for (const auto& d : dirs) joined += (joined.empty() ? "" : ",") + d;
-  return {env + "/m", "pending", env, "m", "0", std::to_string(est_steps), "job.yaml", joined,
-          "pending", std::to_string(budget_episodes), "0", std::to_string(est_seconds)};
+  return {env + "/m", "pending",
+          env,        "m",
+          "0",        std::to_string(est_steps),
+          "job.yaml", joined,
+          "pending",  std::to_string(budget_episodes),
+          "0",        std::to_string(est_seconds)};
 }
 
 PlanTable plan(std::vector<std::vector<std::string>> rows) {
@@ -117,6 +121,10 @@ TEST_CASE("plan.tsv: columns by name, statuses recomputed from the run folders",
   CHECK(back.rows == p.rows);
   CHECK(back.root == "/tmp");
   CHECK_THROWS_AS(back.column("no_such_column"), ConfigError);
+  // A sweep file given where the plan is wanted: said so, not "no column 'env'".
+  const std::string sweep_file = tmp / "sweep.yaml";
+  std::ofstream(sweep_file) << "name: v2_tune\nenvs:\n  cartpole: x.yaml\n";
+  CHECK_THROWS_WITH(read_plan(sweep_file), Catch::Contains("not a plan.tsv"));
 }
 
 TEST_CASE("--seeds: a count or a list, nothing else", "[config][sweep]") {

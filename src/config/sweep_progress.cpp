@@ -55,7 +55,7 @@ std::vector<std::vector<double>> last_rows(const fs::path& curve, std::size_t n)
 
 const std::vector<std::string>& plan_columns() {
   static const std::vector<std::string> kColumns = {
-      "job",    "status", "env",           "model",     "seeds",       "est_steps",
+      "job",    "status",   "env",          "model",           "seeds",      "est_steps",
       "config", "run_dirs", "run_statuses", "budget_episodes", "est_memory", "est_seconds"};
   return kColumns;
 }
@@ -63,9 +63,10 @@ const std::vector<std::string>& plan_columns() {
 std::size_t PlanTable::column(const std::string& name) const {
   const auto it = std::find(header.begin(), header.end(), name);
   if (it == header.end()) {
-    throw ConfigError(name, fmt::format("plan has no column '{}' (it has: {}); replan with this "
-                                        "chdqn",
-                                        name, fmt::join(header, ", ")),
+    throw ConfigError(name,
+                      fmt::format("plan has no column '{}' (it has: {}); replan with this "
+                                  "chdqn",
+                                  name, fmt::join(header, ", ")),
                       source);
   }
   return static_cast<std::size_t>(it - header.begin());
@@ -94,12 +95,19 @@ PlanTable read_plan(const std::string& path) {
     if (line[0] == '#') continue;
     if (plan.header.empty()) {
       plan.header = split(line, '\t');
+      if (std::find(plan.header.begin(), plan.header.end(), "job") == plan.header.end()) {
+        throw ConfigError("",
+                          "not a plan.tsv (no header line with a 'job' column); give the "
+                          "plan.tsv that `chdqn sweep plan` wrote into the sweep folder",
+                          path);
+      }
     } else {
       auto row = split(line, '\t');
       if (row.size() != plan.header.size()) {
-        throw ConfigError("", fmt::format("a job line has {} columns, the header {}", row.size(),
-                                          plan.header.size()),
-                          path);
+        throw ConfigError(
+            "",
+            fmt::format("a job line has {} columns, the header {}", row.size(), plan.header.size()),
+            path);
       }
       plan.rows.push_back(std::move(row));
     }
@@ -109,7 +117,8 @@ PlanTable read_plan(const std::string& path) {
 }
 
 std::string format_plan(const PlanTable& plan) {
-  std::string out = fmt::format("# sweep {} {}\n{}\n", plan.name, plan.root, fmt::join(plan.header, "\t"));
+  std::string out =
+      fmt::format("# sweep {} {}\n{}\n", plan.name, plan.root, fmt::join(plan.header, "\t"));
   for (const auto& r : plan.rows) out += fmt::format("{}\n", fmt::join(r, "\t"));
   return out;
 }
@@ -162,7 +171,8 @@ double remaining_seconds(const PlanTable& plan, int slots) {
       for (const auto& r : rows) length += r[4];
       length /= static_cast<double>(rows.size());
       double projected = job.est;
-      if (budget_episodes > 0) projected = std::min(job.est, steps + (budget_episodes - episode) * length);
+      if (budget_episodes > 0)
+        projected = std::min(job.est, steps + (budget_episodes - episode) * length);
       projected = std::max(projected, steps);
       const double pace = wall / steps;
       job.left = std::max(job.left, (projected - steps) * pace);
