@@ -336,6 +336,59 @@ TEST_CASE("every network variant trains, and its members do not depend on the po
   CHECK(summary.at("parameters") == expected_params.at(variant));
 }
 
+TEST_CASE("fixed-step greedy evaluation: one row per point, whatever the population",
+          "[dqn][eval][population]") {
+  // The v2 protocol's primary metric: evaluation points at every multiple of every_steps (the
+  // last at the budget, not repeated by the final evaluation), each on a stream of its own.
+  const auto config = [](const fs::path& out, uint64_t seed) {
+    RunConfig c = cartpole(out, "cheb4");
+    c.evaluation = {.every_episodes = 0, .every_steps = 1000, .episodes = 4};
+    c.seed = seed;
+    return c;
+  };
+  test::TempDir pop, solo;
+  REQUIRE(train({make_member(config(pop.path(), 0)), make_member(config(pop.path(), 1)),
+                 make_member(config(pop.path(), 2))},
+                {.quiet = true})
+              .all_completed());
+  REQUIRE(train({make_member(config(solo.path(), 1))}, {.quiet = true}).all_completed());
+  const auto eval = test::without_last_column(test::slurp(pop.path() / "cheb4/seed1/eval.csv"));
+  CHECK(eval == test::without_last_column(test::slurp(solo.path() / "cheb4/seed1/eval.csv")));
+  const auto rows = test::lines_of(eval);
+  REQUIRE(rows.size() == 4);  // header + 1000, 2000, 3000
+  for (int i = 1; i <= 3; ++i) {
+    CAPTURE(rows[i]);
+    CHECK(rows[i].find(fmt::format(",{},", 1000 * i)) != std::string::npos);
+    CHECK(rows[i].substr(rows[i].rfind(',') + 1) == "4");  // eval_episodes
+  }
+  const auto summary = nlohmann::json::parse(test::slurp(pop.path() / "cheb4/seed1/summary.json"));
+  CHECK(summary.at("status") == "completed");
+}
+
+TEST_CASE("Pendulum trains on its torque levels: the network has one output per level",
+          "[dqn][pendulum]") {
+  test::TempDir tmp;
+  RunConfig c = load_run_config(fs::path(CHDQN_SOURCE_DIR) / "experiments/configs/pendulum.yaml");
+  c.out_dir = tmp.path().string();
+  c.run_name = "{model}/seed{seed}";
+  c.pendulum.torque_levels = {-2.0, 0.5, 2.0};
+  c.budget = {.episodes = 0, .steps = 1400};
+  c.dqn.learning_starts = 500;
+  c.evaluation = {.every_episodes = 0, .every_steps = 700, .episodes = 2};
+  REQUIRE(train({make_member(c)}, {.quiet = true}).all_completed());
+  const fs::path run = tmp.path() / "mlp/seed0";
+  const auto summary = nlohmann::json::parse(test::slurp(run / "summary.json"));
+  CHECK(summary.at("parameters") == (3 * 64 + 64) + (64 * 64 + 64) + (64 * 3 + 3));
+  CHECK(test::slurp(run / "config.yaml").find("torque_levels: [-2, 0.5, 2]") != std::string::npos);
+  const auto curve = test::lines_of(test::slurp(run / "curve.csv"));
+  REQUIRE(curve.size() == 1 + 7);  // 200-step episodes, truncated (Pendulum never terminates)
+  CHECK(curve.back().find(",200,") != std::string::npos);
+  CHECK(curve.back().find(",,") == std::string::npos);  // mean_loss and mean_q past learning_starts
+  CHECK(test::lines_of(test::slurp(run / "eval.csv")).size() == 1 + 2);
+  // Back from its config.yaml, the run is the same run.
+  CHECK(load_run_config(run / "config.yaml").pendulum.torque_levels == c.pendulum.torque_levels);
+}
+
 TEST_CASE("a non-finite loss stops the member as diverged and keeps its CSV", "[dqn][divergence]") {
   test::TempDir tmp;
   RunConfig c = cartpole(tmp.path());

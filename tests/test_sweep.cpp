@@ -3,6 +3,7 @@
 // paces and episode lengths (what experiments/run_sweep.sh and the Slurm backend print).
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <string>
 
 #include <fmt/format.h>
@@ -139,4 +140,64 @@ TEST_CASE("--seeds: a count or a list, nothing else", "[config][sweep]") {
   std::vector<uint64_t> many(1000);
   for (uint64_t i = 0; i < 1000; ++i) many[i] = i;
   CHECK(abbreviate_seeds(many) == "0-999");
+}
+
+TEST_CASE("sweeps: env_grid adds an env's own grid axes; cell_overrides set one cell's keys",
+          "[config][sweep]") {
+  test::TempDir dir;
+  const std::string configs = std::string(CHDQN_SOURCE_DIR) + "/experiments/configs/";
+  const std::string cells = dir / "tuned.yaml";
+  std::ofstream(cells) << "cartpole/cheb4: {dqn.learning_rate: 0.002, exploration.decay_steps: "
+                          "7000}\nmountaincar/mlp: {dqn.learning_rate: 0.003}\n";
+  const auto write_sweep = [&](const std::string& grid) {
+    const std::string path = dir / "s.yaml";
+    std::ofstream(path) << "name: s\n"
+                        << "envs: {cartpole: " << configs
+                        << "cartpole.yaml, mountaincar: " << configs << "mountaincar.yaml}\n"
+                        << "models: {mlp: {}, cheb4: {network.basis: chebyshev}}\n"
+                        << "seeds: [100, 101]\n"
+                        << "cell_overrides: " << cells << "\n"
+                        << grid;
+    return path;
+  };
+  const SweepOptions opt{.out = dir / "results"};
+  std::map<std::string, const SweepJob*> by_id;
+  const SweepPlan tuned = expand_sweep(write_sweep(""), opt);
+  for (const auto& job : tuned.jobs) by_id[job.id] = &job;
+  REQUIRE(by_id.size() == 4);
+  const auto& cheb = by_id.at("cartpole/cheb4")->runs.at(1).config;
+  CHECK(cheb.dqn.learning_rate == 0.002);
+  CHECK(cheb.exploration.decay_steps == 7000);
+  CHECK(cheb.seed == 101);
+  CHECK(by_id.at("mountaincar/mlp")->runs.at(0).config.dqn.learning_rate == 0.003);
+  const double default_lr = by_id.at("cartpole/mlp")->runs.at(0).config.dqn.learning_rate;
+  CHECK(default_lr != 0.002);  // the other cells keep their configs' values
+
+  // A grid point is applied after the cell's overrides; env_grid axes only in their env.
+  const SweepPlan grid = expand_sweep(
+      write_sweep("grid: {dqn.learning_rate: [1.0e-3, 5.0e-4]}\n"
+                  "env_grid:\n  mountaincar: {exploration.decay_steps: [25000, 50000]}\n"),
+      opt);
+  by_id.clear();
+  for (const auto& job : grid.jobs) by_id[job.id] = &job;
+  CHECK(by_id.size() == 2 * 2 + 2 * 2 * 2);
+  const SweepJob& point =
+      *by_id.at("mountaincar/mlp/dqn.learning_rate=5.0e-4,exploration.decay_steps=25000");
+  CHECK(point.runs.at(0).config.dqn.learning_rate == 5.0e-4);
+  CHECK(point.runs.at(0).config.exploration.decay_steps == 25000);
+  CHECK(point.runs.at(0).run_dir ==
+        (dir.path() / "results/s/mountaincar/mlp/dqn.learning_rate=5.0e-4,"
+                      "exploration.decay_steps=25000/seed100")
+            .string());
+  CHECK(by_id.count("cartpole/cheb4/dqn.learning_rate=1.0e-3") == 1);
+  CHECK(by_id.at("cartpole/cheb4/dqn.learning_rate=1.0e-3")
+            ->runs.at(0)
+            .config.exploration.decay_steps == 7000);
+
+  // A cell_overrides file that names a cell the sweep does not have, or a bad key, is refused.
+  std::ofstream(cells) << "cartpole/cheb4: {dqn.learning_rat: 0.002}\n";
+  CHECK_THROWS_WITH(expand_sweep(write_sweep(""), opt), Catch::Contains("dqn.learning_rat"));
+  std::ofstream(cells) << "cartpole/cheb4: {dqn.learning_rate: 0.002}\nacrobot/mlp: {}\n";
+  CHECK_THROWS_WITH(expand_sweep(write_sweep(""), opt),
+                    Catch::Contains(cells + ":2: cell_overrides: 'acrobot/mlp' is not env/model"));
 }

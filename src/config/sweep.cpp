@@ -78,8 +78,9 @@ std::string abbreviate_seeds(const std::vector<uint64_t>& seeds) {
     std::size_t j = i;
     while (j + 1 < seeds.size() && seeds[j + 1] == seeds[j] + 1) ++j;
     if (!out.empty()) out += ',';
-    out += j >= i + 2 ? fmt::format("{}-{}", seeds[i], seeds[j])
-                      : fmt::format("{}", seeds[i]) + (j == i + 1 ? fmt::format(",{}", seeds[j]) : "");
+    out += j >= i + 2
+               ? fmt::format("{}-{}", seeds[i], seeds[j])
+               : fmt::format("{}", seeds[i]) + (j == i + 1 ? fmt::format(",{}", seeds[j]) : "");
     i = j + 1;
   }
   return out;
@@ -198,8 +199,8 @@ SweepPlan expand_sweep(const std::string& path, const SweepOptions& opt) {
   const YAML::Node root = load_yaml_file(path);  // no directories, no duplicate keys
   if (!root.IsMap()) throw ConfigError("", "a sweep file is a mapping", path);
   const std::vector<std::string> known = {
-      "name", "description", "envs",          "models",   "seeds",          "overrides",
-      "grid", "quick",       "skip",          "env_grid", "env_overrides",  "cell_overrides"};
+      "name", "description", "envs", "models",   "seeds",         "overrides",
+      "grid", "quick",       "skip", "env_grid", "env_overrides", "cell_overrides"};
   for (const auto& kv : root) {
     const auto key = kv.first.Scalar();
     if (std::find(known.begin(), known.end(), key) == known.end()) {
@@ -286,6 +287,20 @@ SweepPlan expand_sweep(const std::string& path, const SweepOptions& opt) {
     }
   }
 
+  if (cells && cells.IsMap()) {  // a cell the sweep does not have is a typo, not a no-op
+    for (const auto& entry : cells) {
+      const auto cell = entry.first.Scalar();
+      const auto slash = cell.find('/');
+      if (slash == std::string::npos || !envs[cell.substr(0, slash)] ||
+          !models[cell.substr(slash + 1)]) {
+        throw ConfigError(
+            "cell_overrides",
+            fmt::format("'{}' is not env/model of this sweep's envs and models", cell), cells_file,
+            line_of(entry.first));
+      }
+    }
+  }
+
   std::set<std::string> warned;  // migration warnings, once per base config
   for (const auto& e : envs) {
     const auto env_label = e.first.Scalar();
@@ -302,9 +317,10 @@ SweepPlan expand_sweep(const std::string& path, const SweepOptions& opt) {
         continue;
       const auto model_overrides = read_overrides(m.second, "models." + model_label, path);
       const std::string cell = env_label + "/" + model_label;
-      const auto cell_specific = cells && cells.IsMap() && cells[cell]
-                                     ? read_overrides(cells[cell], "cell_overrides." + cell, cells_file)
-                                     : std::vector<Override>{};
+      const auto cell_specific =
+          cells && cells.IsMap() && cells[cell]
+              ? read_overrides(cells[cell], "cell_overrides." + cell, cells_file)
+              : std::vector<Override>{};
       const auto cell_points =
           env_grid && env_grid.IsMap() && env_grid[env_label]
               ? read_grid(env_grid[env_label], "env_grid." + env_label, path, points)
@@ -320,7 +336,8 @@ SweepPlan expand_sweep(const std::string& path, const SweepOptions& opt) {
           for (const auto& o : *group) add(o.key + "=" + o.value, o.line);
           if (group == &model_overrides) {  // the cell's own, before the grid point
             for (const auto& o : cell_specific) {
-              sets.push_back({.assignment = o.key + "=" + o.value, .file = cells_file, .line = o.line});
+              sets.push_back(
+                  {.assignment = o.key + "=" + o.value, .file = cells_file, .line = o.line});
             }
           }
         }
@@ -373,11 +390,12 @@ SweepPlan expand_sweep(const std::string& path, const SweepOptions& opt) {
           const int64_t room = *opt.memory_per_job - mem.process - mem.checkpoint_transient;
           const int64_t fit = room > 0 ? room / std::max<int64_t>(1, mem.per_member()) : 0;
           if (fit < 1) {
-            throw ConfigError("", fmt::format("one run of {} needs about {}, more than the {} a job "
-                                              "may use (--mem-per-job / --mem)",
-                                              id, format_bytes(mem.total(1)),
-                                              format_bytes(*opt.memory_per_job)),
-                              path);
+            throw ConfigError(
+                "",
+                fmt::format("one run of {} needs about {}, more than the {} a job "
+                            "may use (--mem-per-job / --mem)",
+                            id, format_bytes(mem.total(1)), format_bytes(*opt.memory_per_job)),
+                path);
           }
           pack = std::min(pack, static_cast<std::size_t>(fit));
         }
