@@ -197,7 +197,18 @@ TEST_CASE("sweeps: env_grid adds an env's own grid axes; cell_overrides set one 
   // A cell_overrides file that names a cell the sweep does not have, or a bad key, is refused.
   std::ofstream(cells) << "cartpole/cheb4: {dqn.learning_rat: 0.002}\n";
   CHECK_THROWS_WITH(expand_sweep(write_sweep(""), opt), Catch::Contains("dqn.learning_rat"));
+  // A file may serve several sweeps (cells of other envs are fine there); inline, a cell the
+  // sweep does not have is refused at its line; a key that is not env/model, anywhere.
   std::ofstream(cells) << "cartpole/cheb4: {dqn.learning_rate: 0.002}\nacrobot/mlp: {}\n";
+  CHECK(expand_sweep(write_sweep(""), opt).jobs.size() == 4);
+  std::ofstream(cells) << "cartpole: {dqn.learning_rate: 0.002}\n";
   CHECK_THROWS_WITH(expand_sweep(write_sweep(""), opt),
-                    Catch::Contains(cells + ":2: cell_overrides: 'acrobot/mlp' is not env/model"));
+                    Catch::Contains(cells + ":1: cell_overrides: 'cartpole' is not env/model"));
+  const std::string inline_sweep = dir / "i.yaml";
+  std::ofstream(inline_sweep) << "name: i\nenvs: {cartpole: " << configs << "cartpole.yaml}\n"
+                              << "models: {mlp: {}}\n"
+                              << "cell_overrides:\n  cartpole/mlp: {dqn.learning_rate: 0.002}\n"
+                              << "  acrobot/mlp: {dqn.learning_rate: 0.002}\n";
+  CHECK_THROWS_WITH(expand_sweep(inline_sweep, opt),
+                    Catch::Contains(inline_sweep + ":6: cell_overrides: 'acrobot/mlp' is not"));
 }

@@ -287,16 +287,19 @@ SweepPlan expand_sweep(const std::string& path, const SweepOptions& opt) {
     }
   }
 
-  if (cells && cells.IsMap()) {  // a cell the sweep does not have is a typo, not a no-op
+  // An inline cell the sweep does not have is a typo, not a no-op; a file may serve several
+  // sweeps (experiments/tuned/v2.yaml: v2.yaml and v2_shaping.yaml), so there only the form.
+  if (cells && cells.IsMap()) {
+    const bool inline_cells = cells_file == path;
     for (const auto& entry : cells) {
       const auto cell = entry.first.Scalar();
       const auto slash = cell.find('/');
-      if (slash == std::string::npos || !envs[cell.substr(0, slash)] ||
-          !models[cell.substr(slash + 1)]) {
-        throw ConfigError(
-            "cell_overrides",
-            fmt::format("'{}' is not env/model of this sweep's envs and models", cell), cells_file,
-            line_of(entry.first));
+      if (slash == std::string::npos || slash == 0 || slash + 1 == cell.size() ||
+          (inline_cells && (!envs[cell.substr(0, slash)] || !models[cell.substr(slash + 1)]))) {
+        throw ConfigError("cell_overrides",
+                          fmt::format("'{}' is not env/model{}", cell,
+                                      inline_cells ? " of this sweep's envs and models" : ""),
+                          cells_file, line_of(entry.first));
       }
     }
   }
