@@ -58,6 +58,8 @@ add_test(NAME scripts COMMAND /usr/bin/python3 -m pytest -q ${CMAKE_SOURCE_DIR}/
 add_test(NAME sweep.tiny COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sweep_test.sh tiny)
 add_test(NAME sweep.quick COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sweep_test.sh quick)
 add_test(NAME sweep.runner COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sweep_runner_test.sh)
-set_tests_properties(sweep.tiny sweep.quick sweep.runner PROPERTIES RESOURCE_LOCK sweep TIMEOUT 600)
+add_test(NAME sweep.v2_pipeline COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/v2_pipeline_test.sh)
+set_tests_properties(sweep.tiny sweep.quick sweep.runner sweep.v2_pipeline
+                     PROPERTIES RESOURCE_LOCK sweep TIMEOUT 600)
 add_test(NAME slurm COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm_test.sh)
 set_tests_properties(slurm PROPERTIES RESOURCE_LOCK sweep TIMEOUT 900 SKIP_RETURN_CODE 77)
