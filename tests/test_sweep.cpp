@@ -3,10 +3,11 @@
 // paces and episode lengths (what experiments/run_sweep.sh and the Slurm backend print).
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <string>
 
-#include <catch2/catch.hpp>
 #include <fmt/format.h>
+#include <catch2/catch.hpp>
 
 #include "config/sweep.h"
 #include "config/sweep_progress.h"
@@ -39,8 +40,12 @@ std::vector<std::string> job(const std::string& env, int64_t est_steps, int64_t 
                              const std::vector<std::string>& dirs, double est_seconds = 99) {
   std::string joined;
   for (const auto& d : dirs) joined += (joined.empty() ? "" : ",") + d;
-  return {env + "/m", "pending", env, "m", "0", std::to_string(est_steps), "job.yaml", joined,
-          "pending", std::to_string(budget_episodes), "0", std::to_string(est_seconds)};
+  return {env + "/m", "pending",
+          env,        "m",
+          "0",        std::to_string(est_steps),
+          "job.yaml", joined,
+          "pending",  std::to_string(budget_episodes),
+          "0",        std::to_string(est_seconds)};
 }
 
 PlanTable plan(std::vector<std::vector<std::string>> rows) {
@@ -117,6 +122,10 @@ TEST_CASE("plan.tsv: columns by name, statuses recomputed from the run folders",
   CHECK(back.rows == p.rows);
   CHECK(back.root == "/tmp");
   CHECK_THROWS_AS(back.column("no_such_column"), ConfigError);
+  // A sweep file given where the plan is wanted: said so, not "no column 'env'".
+  const std::string sweep_file = tmp / "sweep.yaml";
+  std::ofstream(sweep_file) << "name: v2_tune\nenvs:\n  cartpole: x.yaml\n";
+  CHECK_THROWS_WITH(read_plan(sweep_file), Catch::Contains("not a plan.tsv"));
 }
 
 TEST_CASE("--seeds: a count or a list, nothing else", "[config][sweep]") {
@@ -131,4 +140,75 @@ TEST_CASE("--seeds: a count or a list, nothing else", "[config][sweep]") {
   std::vector<uint64_t> many(1000);
   for (uint64_t i = 0; i < 1000; ++i) many[i] = i;
   CHECK(abbreviate_seeds(many) == "0-999");
+}
+
+TEST_CASE("sweeps: env_grid adds an env's own grid axes; cell_overrides set one cell's keys",
+          "[config][sweep]") {
+  test::TempDir dir;
+  const std::string configs = std::string(CHDQN_SOURCE_DIR) + "/experiments/configs/";
+  const std::string cells = dir / "tuned.yaml";
+  std::ofstream(cells) << "cartpole/cheb4: {dqn.learning_rate: 0.002, exploration.decay_steps: "
+                          "7000}\nmountaincar/mlp: {dqn.learning_rate: 0.003}\n";
+  const auto write_sweep = [&](const std::string& grid) {
+    const std::string path = dir / "s.yaml";
+    std::ofstream(path) << "name: s\n"
+                        << "envs: {cartpole: " << configs
+                        << "cartpole.yaml, mountaincar: " << configs << "mountaincar.yaml}\n"
+                        << "models: {mlp: {}, cheb4: {network.basis: chebyshev}}\n"
+                        << "seeds: [100, 101]\n"
+                        << "cell_overrides: " << cells << "\n"
+                        << grid;
+    return path;
+  };
+  const SweepOptions opt{.out = dir / "results"};
+  std::map<std::string, const SweepJob*> by_id;
+  const SweepPlan tuned = expand_sweep(write_sweep(""), opt);
+  for (const auto& job : tuned.jobs) by_id[job.id] = &job;
+  REQUIRE(by_id.size() == 4);
+  const auto& cheb = by_id.at("cartpole/cheb4")->runs.at(1).config;
+  CHECK(cheb.dqn.learning_rate == 0.002);
+  CHECK(cheb.exploration.decay_steps == 7000);
+  CHECK(cheb.seed == 101);
+  CHECK(by_id.at("mountaincar/mlp")->runs.at(0).config.dqn.learning_rate == 0.003);
+  const double default_lr = by_id.at("cartpole/mlp")->runs.at(0).config.dqn.learning_rate;
+  CHECK(default_lr != 0.002);  // the other cells keep their configs' values
+
+  // A grid point is applied after the cell's overrides; env_grid axes only in their env.
+  const SweepPlan grid = expand_sweep(
+      write_sweep("grid: {dqn.learning_rate: [1.0e-3, 5.0e-4]}\n"
+                  "env_grid:\n  mountaincar: {exploration.decay_steps: [25000, 50000]}\n"),
+      opt);
+  by_id.clear();
+  for (const auto& job : grid.jobs) by_id[job.id] = &job;
+  CHECK(by_id.size() == 2 * 2 + 2 * 2 * 2);
+  const SweepJob& point =
+      *by_id.at("mountaincar/mlp/dqn.learning_rate=5.0e-4,exploration.decay_steps=25000");
+  CHECK(point.runs.at(0).config.dqn.learning_rate == 5.0e-4);
+  CHECK(point.runs.at(0).config.exploration.decay_steps == 25000);
+  CHECK(point.runs.at(0).run_dir ==
+        (dir.path() / "results/s/mountaincar/mlp/dqn.learning_rate=5.0e-4,"
+                      "exploration.decay_steps=25000/seed100")
+            .string());
+  CHECK(by_id.count("cartpole/cheb4/dqn.learning_rate=1.0e-3") == 1);
+  CHECK(by_id.at("cartpole/cheb4/dqn.learning_rate=1.0e-3")
+            ->runs.at(0)
+            .config.exploration.decay_steps == 7000);
+
+  // A cell_overrides file that names a cell the sweep does not have, or a bad key, is refused.
+  std::ofstream(cells) << "cartpole/cheb4: {dqn.learning_rat: 0.002}\n";
+  CHECK_THROWS_WITH(expand_sweep(write_sweep(""), opt), Catch::Contains("dqn.learning_rat"));
+  // A file may serve several sweeps (cells of other envs are fine there); inline, a cell the
+  // sweep does not have is refused at its line; a key that is not env/model, anywhere.
+  std::ofstream(cells) << "cartpole/cheb4: {dqn.learning_rate: 0.002}\nacrobot/mlp: {}\n";
+  CHECK(expand_sweep(write_sweep(""), opt).jobs.size() == 4);
+  std::ofstream(cells) << "cartpole: {dqn.learning_rate: 0.002}\n";
+  CHECK_THROWS_WITH(expand_sweep(write_sweep(""), opt),
+                    Catch::Contains(cells + ":1: cell_overrides: 'cartpole' is not env/model"));
+  const std::string inline_sweep = dir / "i.yaml";
+  std::ofstream(inline_sweep) << "name: i\nenvs: {cartpole: " << configs << "cartpole.yaml}\n"
+                              << "models: {mlp: {}}\n"
+                              << "cell_overrides:\n  cartpole/mlp: {dqn.learning_rate: 0.002}\n"
+                              << "  acrobot/mlp: {dqn.learning_rate: 0.002}\n";
+  CHECK_THROWS_WITH(expand_sweep(inline_sweep, opt),
+                    Catch::Contains(inline_sweep + ":6: cell_overrides: 'acrobot/mlp' is not"));
 }
