@@ -300,20 +300,20 @@ def load_run(path, env=None, model=None, seed=None, files=None, columns=None):
     return run
 
 
-_SEED_DIR = re.compile(r"(^|/)seed\d+/?$")
+_GRID_KEY = re.compile(r"^[A-Za-z_][A-Za-z0-9_.]*=")
 
 
 def split_run_dirs(text):
     """plan.tsv's comma-separated run_dirs -> [run folder]. A grid point of two keys has a comma
-    in its folder name (<env>/<model>/key=a,key=b/seed<k>), so a folder ends at a seed<k>
-    component, not at every comma."""
-    out, cur = [], []
-    for piece in text.split(","):
-        cur.append(piece)
-        if _SEED_DIR.search(piece):
-            out.append(",".join(cur))
-            cur = []
-    return out + ([",".join(cur)] if cur else [])
+    in its folder name (<env>/<model>/key=a,key=b/seed<k>): a piece that starts with
+    "key.path=" continues the folder before it (src/config/sweep_progress.h likewise)."""
+    out = []
+    for piece in text.split(",") if text else []:
+        if out and _GRID_KEY.match(piece):
+            out[-1] += "," + piece
+        else:
+            out.append(piece)
+    return out
 
 
 def _expected_runs(root):

@@ -212,3 +212,19 @@ TEST_CASE("sweeps: env_grid adds an env's own grid axes; cell_overrides set one 
   CHECK_THROWS_WITH(expand_sweep(inline_sweep, opt),
                     Catch::Contains(inline_sweep + ":6: cell_overrides: 'acrobot/mlp' is not"));
 }
+
+TEST_CASE("plan.tsv: run folders of a two-key grid point (a comma in the name) are one folder each",
+          "[config][sweep]") {
+  CHECK(split_run_dirs("r/mc/mlp/lr=1,decay=2/seed100,r/mc/mlp/lr=1,decay=2/seed101") ==
+        std::vector<std::string>{"r/mc/mlp/lr=1,decay=2/seed100", "r/mc/mlp/lr=1,decay=2/seed101"});
+  CHECK(split_run_dirs("a/seed0,b/seed1") == std::vector<std::string>{"a/seed0", "b/seed1"});
+  CHECK(split_run_dirs("").empty());
+  test::TempDir tmp;
+  const auto done = run_folder(tmp.path(), "mc/mlp/lr=1,decay=2/seed100", 3, 10, 0.01, "completed");
+  const auto half = run_folder(tmp.path(), "mc/mlp/lr=1,decay=2/seed101", 3, 10, 0.01);
+  PlanTable p = plan({job("mountaincar", 100, 0, {done, half})});
+  refresh_statuses(p);
+  CHECK(p.at(0, "run_statuses") == "completed,partial");
+  CHECK(p.at(0, "status") == "partial");
+  CHECK(remaining_seconds(p, 1) > 0);
+}

@@ -80,3 +80,12 @@ def test_a_sweep_without_grid_points_is_refused(tmp_path):
     root = str(tmp_path / "flat")
     with pytest.raises(SystemExit, match="tuning sweep with a grid"):
         select_tuned.select(root)
+
+
+def test_plan_run_dirs_with_two_key_grid_points():
+    import chdqn_results as cr
+    two = "r/mc/mlp/lr=1,exploration.decay_steps=2/seed100,r/mc/mlp/lr=1,exploration.decay_steps=2/seed101"
+    assert cr.split_run_dirs(two) == ["r/mc/mlp/lr=1,exploration.decay_steps=2/seed100",
+                                      "r/mc/mlp/lr=1,exploration.decay_steps=2/seed101"]
+    assert cr.split_run_dirs("/tmp/a,/tmp/b") == ["/tmp/a", "/tmp/b"]
+    assert cr.split_run_dirs("") == []

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <regex>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -52,6 +53,20 @@ std::vector<std::vector<double>> last_rows(const fs::path& curve, std::size_t n)
 }
 
 }  // namespace
+
+std::vector<std::string> split_run_dirs(const std::string& text) {
+  // A piece that starts "key.path=" continues the folder before it (a grid point's next key).
+  static const std::regex kGridKey("^[A-Za-z_][A-Za-z0-9_.]*=");
+  std::vector<std::string> out;
+  for (const auto& piece : split(text, ',')) {
+    if (!out.empty() && std::regex_search(piece, kGridKey)) {
+      out.back() += "," + piece;
+    } else {
+      out.push_back(piece);
+    }
+  }
+  return out;
+}
 
 const std::vector<std::string>& plan_columns() {
   static const std::vector<std::string> kColumns = {
@@ -131,7 +146,7 @@ void refresh_statuses(PlanTable& plan) {
     bool all_done = true;
     bool any_progress = false;
     std::vector<std::string> statuses;
-    for (const auto& dir : split(row[dirs_col], ',')) {
+    for (const auto& dir : split_run_dirs(row[dirs_col])) {
       const RunStatus s = read_run_status(dir);
       statuses.push_back(to_string(s));
       all_done = all_done && is_done(s);
@@ -158,7 +173,7 @@ double remaining_seconds(const PlanTable& plan, int slots) {
             .est = std::strtod(plan.at(i, "est_steps").c_str(), nullptr),
             .model_seconds = std::strtod(plan.at(i, "est_seconds").c_str(), nullptr)};
     const double budget_episodes = std::strtod(plan.at(i, "budget_episodes").c_str(), nullptr);
-    for (const auto& dir : split(plan.at(i, "run_dirs"), ',')) {
+    for (const auto& dir : split_run_dirs(plan.at(i, "run_dirs"))) {
       if (is_done(read_run_status(dir))) continue;
       ++unfinished;
       const auto rows = last_rows(fs::path(dir) / run_file::kCurve, 20);

@@ -10,6 +10,12 @@
 
 namespace chdqn {
 
+// plan.tsv's run_dirs (comma separated, in seed order) -> the run folders. A grid point of two
+// keys has a comma in its folder name (<env>/<model>/key=a,key=b/seed<k>): a piece that starts
+// with "key.path=" continues the folder before it (scripts/chdqn_results.py split_run_dirs
+// likewise).
+std::vector<std::string> split_run_dirs(const std::string& text);
+
 // plan.tsv as `chdqn sweep plan` writes it: a line "# sweep NAME ROOT", a header of named
 // columns, one line per job. Columns are looked up by name.
 struct PlanTable {
@@ -25,8 +31,8 @@ struct PlanTable {
 // The column names of plan.tsv, in order (`chdqn sweep plan` documents each).
 const std::vector<std::string>& plan_columns();
 
-PlanTable read_plan(const std::string& path);      // throws ConfigError
-std::string format_plan(const PlanTable& plan);    // the TSV text (header line included)
+PlanTable read_plan(const std::string& path);    // throws ConfigError
+std::string format_plan(const PlanTable& plan);  // the TSV text (header line included)
 
 // Recomputes every job's `status` and `run_statuses` from its run folders.
 void refresh_statuses(PlanTable& plan);
