@@ -25,6 +25,9 @@ target_link_libraries(chdqn_envs PUBLIC fmt::fmt PRIVATE nlohmann_json::nlohmann
 # reuse it with REUSE_FROM.
 add_library(chdqn_core STATIC
   nets/features.cpp
+  nets/feature_map.cpp
+  nets/mlp_kernels.cpp
+  nets/fused_mlp.cpp
   nets/batched_linear.cpp
   nets/q_network.cpp
   nets/param_table.cpp

@@ -12,7 +12,10 @@
 
 #include "dqn/trainer.h"
 #include "envs/registry.h"
+#include "nets/feature_map.h"
 #include "nets/features.h"
+#include "nets/flat_parameters.h"
+#include "nets/mlp_kernels.h"
 #include "nets/param_table.h"
 #include "nets/q_network.h"
 
@@ -370,4 +373,231 @@ TEST_CASE("controls: mlp_norm sees the normalised input, mlp_wide matches Ch-DQN
     RunConfig c = default_run_config("CartPole-v1");
     CHECK(matched_mlp_width(c, 4) == 71);  // 4-71-71-2: 5,611 parameters vs Ch-DQN's 5,634
   }
+}
+
+// ---- The fast implementation against the reference ------------------------------------------
+
+namespace {
+
+struct Variant {
+  const char* name;
+  Basis basis;
+  bool normalize_input;
+  int degree;
+};
+
+// Every feature map a QNetwork can have (fourier_coupled at N = 2 keeps it small: 81 features).
+const std::vector<Variant> kVariants = {{"none", Basis::kNone, false, 4},
+                                        {"normalize_input", Basis::kNone, true, 4},
+                                        {"chebyshev", Basis::kChebyshev, false, 4},
+                                        {"chebyshev N=8", Basis::kChebyshev, false, 8},
+                                        {"fourier", Basis::kFourier, false, 4},
+                                        {"fourier_coupled", Basis::kFourierCoupled, false, 2}};
+
+QNetwork make_network(const Variant& v, int64_t population, NetworkImplementation impl) {
+  QNetworkOptions o = cartpole_options(v.basis, v.degree, population);
+  o.normalize_input(v.normalize_input).implementation(impl);
+  QNetwork q(o);
+  std::vector<uint64_t> seeds;
+  for (int64_t k = 0; k < population; ++k) seeds.push_back(100 + 7 * k);
+  q->initialize(seeds);
+  return q;
+}
+
+// CartPole-like states, some beyond the normaliser's bounds (so the clamp is exercised).
+torch::Tensor cartpole_states(int64_t population, int64_t batch) {
+  const auto scale = torch::tensor({3.0F, 4.0F, 0.3F, 4.5F});
+  return (torch::rand({population, batch, 4}) * 2 - 1) * scale;
+}
+
+// The DQN loss of Trainer::train_step on given Q-values: mean over the batch of (y - Q(s, a))^2
+// per member, summed over members.
+torch::Tensor dqn_loss(const torch::Tensor& q, const torch::Tensor& action,
+                       const torch::Tensor& y) {
+  const auto q_sa = q.gather(2, action.unsqueeze(2)).squeeze(2);
+  return (q_sa - y).square().mean(1).sum();
+}
+
+}  // namespace
+
+TEST_CASE("fast implementation: the kernels compute what LibTorch's bmm / baddbmm compute",
+          "[nets][fast]") {
+  // Shapes on both sides of LibTorch's 400-multiply-add threshold, square and odd.
+  const std::vector<std::array<int64_t, 3>> shapes = {
+      {64, 20, 64}, {64, 64, 64}, {64, 64, 2}, {1, 4, 64},    {1, 64, 2},    {1, 20, 64},
+      {64, 4, 64},  {3, 5, 7},    {2, 3, 2},   {64, 625, 64}, {32, 12, 128}, {128, 128, 3}};
+  for (const auto& [m, k, n] : shapes) {
+    CAPTURE(m, k, n);
+    for (int trial = 0; trial < 3; ++trial) {
+      const auto a = torch::randn({1, m, k});
+      const auto w = torch::randn({1, k, n});
+      const auto bias = torch::randn({1, 1, n});
+      const auto g = torch::randn({1, m, n});
+      auto c = torch::empty({1, m, n});
+      kernels::linear_forward(m, k, n, a.data_ptr<float>(), w.data_ptr<float>(),
+                              bias.data_ptr<float>(), c.data_ptr<float>());
+      CHECK(same(c, torch::baddbmm(bias, a, w)));
+      auto gw = torch::empty({1, k, n});
+      kernels::matmul_at_b(m, k, n, a.data_ptr<float>(), g.data_ptr<float>(), gw.data_ptr<float>());
+      CHECK(same(gw, a.transpose(1, 2).bmm(g)));
+      auto ga = torch::empty({1, m, k});
+      kernels::matmul_a_bt(m, n, k, g.data_ptr<float>(), w.data_ptr<float>(), ga.data_ptr<float>());
+      CHECK(same(ga, g.bmm(w.transpose(1, 2))));
+    }
+  }
+  const auto x = torch::tensor({-1.0F, -0.0F, 0.0F, 2.0F, std::numeric_limits<float>::quiet_NaN()});
+  auto r = x.clone();
+  kernels::relu_inplace(r.data_ptr<float>(), 5);
+  const auto ref = torch::relu(x);
+  for (int i = 0; i < 5; ++i) {
+    const float u = r[i].item<float>(), v = ref[i].item<float>();
+    CHECK((std::isnan(u) ? std::isnan(v) : u == v && std::signbit(u) == std::signbit(v)));
+  }
+  const auto grad = torch::randn({5});
+  auto gr = grad.clone();
+  kernels::relu_backward_inplace(gr.data_ptr<float>(), ref.data_ptr<float>(), 5);
+  CHECK(same(gr, torch::threshold_backward(grad, ref, 0)));
+}
+
+TEST_CASE("fast implementation: FeatureMap is the tensor feature map", "[nets][fast]") {
+  for (const auto& v : kVariants) {
+    CAPTURE(v.name);
+    QNetwork ref = make_network(v, 1, NetworkImplementation::kReference);
+    const auto obs = cartpole_states(1, 500).squeeze(0);  // [500, 4]
+    const FeatureBatch expected = ref->features_with_stats(obs);
+    auto phi = torch::empty({500, ref->feature_dim()});
+    std::vector<int64_t> clamped(500);
+    FeatureMap map(FeatureMapOptions{.basis = v.basis,
+                                     .obs_dim = 4,
+                                     .degree = v.degree,
+                                     .normalize = v.normalize_input,
+                                     .low = ref->options.low(),
+                                     .high = ref->options.high()});
+    REQUIRE(map.feature_dim() == ref->feature_dim());
+    for (int64_t i = 0; i < 500; ++i) {
+      clamped[i] = map.compute(obs[i].data_ptr<float>(), phi[i].data_ptr<float>());
+    }
+    CHECK(same(torch::tensor(clamped), expected.clamped));
+    CHECK(same(phi, expected.features));  // the same float operations: bit-identical
+  }
+  // Non-finite states: NaN propagates and counts as clamped, +-inf clamps.
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const float inf = std::numeric_limits<float>::infinity();
+  QNetwork cheb = make_network(kVariants[2], 1, NetworkImplementation::kReference);
+  const auto bad = torch::tensor({{nan, inf, -inf, 0.0F}});
+  const auto expected = cheb->features_with_stats(bad);
+  std::vector<float> phi(20);
+  int64_t clamped = 0;
+  cheb->features_into(bad.data_ptr<float>(), phi.data(), &clamped);
+  CHECK(clamped == expected.clamped.item<int64_t>());
+  CHECK(clamped == 3);
+  for (int i = 0; i < 20; ++i) {
+    const float e = expected.features[0][i].item<float>();
+    CHECK((std::isnan(e) ? std::isnan(phi[i]) : phi[i] == e));
+  }
+  // cos is LibTorch's, on the arguments the bases produce.
+  const auto args = torch::rand({100000}) * 40 - 10;
+  std::vector<float> c(100000);
+  const float* a = args.data_ptr<float>();
+  for (int i = 0; i < 100000; ++i) c[i] = kernels::cos(a[i]);
+  CHECK(same(torch::tensor(c), torch::cos(args)));
+  // The frequency tables are the layers' buffers.
+  CHECK(same(torch::tensor(fourier_frequencies(6)), FourierLayer(6)->frequencies));
+  CHECK(same(torch::tensor(coupled_fourier_frequencies(3, 2)).reshape({3, 27}),
+             CoupledFourierLayer(3, 2)->frequencies));
+}
+
+TEST_CASE("fast implementation: the same Q-values and gradients as the reference", "[nets][fast]") {
+  const int64_t population = GENERATE(1, 3);
+  const bool flat = GENERATE(false, true);  // gradients into a FlatParameters buffer, or not
+  for (const auto& v : kVariants) {
+    CAPTURE(v.name, population, flat);
+    QNetwork ref = make_network(v, population, NetworkImplementation::kReference);
+    QNetwork fast = make_network(v, population, NetworkImplementation::kFast);
+    std::optional<FlatParameters> ref_flat, fast_flat;
+    if (flat) {
+      ref_flat.emplace(*ref, population, true);
+      fast_flat.emplace(*fast, population, true);
+    }
+    const auto obs = cartpole_states(population, 64);
+    const auto phi = ref->features(obs).detach();  // the same input to both heads
+    const auto action = torch::randint(0, 2, {population, 64}, torch::kInt64);
+    const auto y = torch::randn({population, 64});
+
+    // Forward, with autograd recording and without.
+    const auto q_ref = ref->head(phi);
+    const auto q_fast = fast->head(phi);
+    CHECK(same(q_ref, q_fast));
+    CHECK(q_fast.requires_grad());
+    {
+      torch::InferenceMode guard;
+      const auto q_inf = fast->head(phi);
+      CHECK_FALSE(q_inf.requires_grad());
+      CHECK(same(q_inf, q_ref.detach()));
+    }
+    if (population == 1) CHECK(same(fast->head(phi[0]), q_ref[0]));  // [B, F] input
+
+    // Gradients of the DQN loss, twice (the second backward accumulates onto the first).
+    for (int pass = 0; pass < 2; ++pass) {
+      CAPTURE(pass);
+      dqn_loss(ref->head(phi), action, y).backward();
+      dqn_loss(fast->head(phi), action, y).backward();
+      const auto pr = ref->named_parameters();
+      const auto pf = fast->named_parameters();
+      for (const auto& item : pr) {
+        CAPTURE(item.key());
+        REQUIRE(pf[item.key()].grad().defined());
+        CHECK(same(item.value().grad(), pf[item.key()].grad()));
+      }
+    }
+    if (flat) CHECK(same(ref_flat->grad(), fast_flat->grad()));
+
+    // A member of the population computes what it computes alone.
+    if (population > 1) {
+      QNetwork single = make_network(v, 1, NetworkImplementation::kFast);
+      const std::vector<uint64_t> seed = {107};
+      single->initialize(seed);
+      torch::InferenceMode guard;
+      CHECK(same(single->head(phi.slice(0, 1, 2))[0], q_ref.detach()[1]));
+    }
+
+    // Acting: one state per member.
+    const auto one = obs.slice(1, 0, 1).contiguous();  // [K, 1, 4]
+    const auto phi_one = ref->features(one).contiguous();
+    std::vector<float> q(population * 2);
+    std::vector<int64_t> actions(population);
+    fast->greedy_actions(phi_one.data_ptr<float>(), actions.data(), q.data());
+    torch::Tensor q_expected;
+    {
+      torch::InferenceMode guard;
+      q_expected = ref->head(phi_one).reshape({population * 2});
+    }
+    CHECK(same(torch::tensor(q), q_expected));
+    for (int64_t k = 0; k < population; ++k) {
+      CHECK(actions[k] == (q[2 * k + 1] > q[2 * k] ? 1 : 0));  // the first argmax
+    }
+    // features_into: one state per member, into a caller buffer.
+    std::vector<float> phi_into(population * ref->feature_dim());
+    std::vector<int64_t> clamped(population);
+    fast->features_into(one.data_ptr<float>(), phi_into.data(), clamped.data());
+    const auto fb = ref->features_with_stats(one);
+    CHECK(same(torch::tensor(clamped), fb.clamped.reshape({population})));
+    CHECK(same(torch::tensor(phi_into).reshape(fb.features.sizes()), fb.features));
+  }
+}
+
+TEST_CASE("fast implementation: gradients reach a differentiable input", "[nets][fast]") {
+  QNetwork ref = make_network(kVariants[0], 2, NetworkImplementation::kReference);
+  QNetwork fast = make_network(kVariants[0], 2, NetworkImplementation::kFast);
+  const auto x0 = cartpole_states(2, 16);
+  auto xr = x0.clone().requires_grad_(true);
+  auto xf = x0.clone().requires_grad_(true);
+  ref->head(xr).square().sum().backward();
+  fast->head(xf).square().sum().backward();
+  CHECK(same(xr.grad(), xf.grad()));
+  // Through the feature map too: the fast path hands differentiable input to the modules.
+  QNetwork cheb = make_network(kVariants[2], 1, NetworkImplementation::kFast);
+  auto s = x0.slice(0, 0, 1).clone().requires_grad_(true);
+  cheb->forward(s).sum().backward();
+  CHECK(s.grad().defined());
 }

@@ -7,6 +7,8 @@
 #include <fmt/format.h>
 #include <torch/torch.h>
 
+#include "nets/feature_map.h"
+
 namespace chdqn {
 
 ChebyshevLayerImpl::ChebyshevLayerImpl(ChebyshevLayerOptions options_)
@@ -74,14 +76,7 @@ void CoupledFourierLayerImpl::reset() {
         fmt::format("CoupledFourierLayer: (degree + 1)^input_dim = {}^{} features, more than {}",
                     n + 1, d, kMaxCoupledFourierFeatures));
   }
-  std::vector<float> c(static_cast<std::size_t>(d * m));
-  for (int64_t col = 0; col < m; ++col) {
-    int64_t rest = col;
-    for (int64_t dim = d - 1; dim >= 0; --dim) {  // the last dimension is the least significant
-      c[dim * m + col] = static_cast<float>(static_cast<double>(rest % (n + 1)) * std::numbers::pi);
-      rest /= n + 1;
-    }
-  }
+  const std::vector<float> c = coupled_fourier_frequencies(d, n);
   frequencies = register_buffer("frequencies", torch::tensor(c).reshape({d, m}));
 }
 
@@ -96,27 +91,10 @@ InputNormalizerImpl::InputNormalizerImpl(InputNormalizerOptions options_)
 }
 
 void InputNormalizerImpl::reset() {
-  const auto& lo = options.low();
-  const auto& hi = options.high();
-  if (lo.size() != hi.size() || lo.empty()) {
-    throw std::invalid_argument(
-        fmt::format("InputNormalizer: low has {} values and high {}; both need one per dimension",
-                    lo.size(), hi.size()));
-  }
-  std::vector<float> s(lo.size());
-  std::vector<float> o(lo.size());
-  for (std::size_t i = 0; i < lo.size(); ++i) {
-    if (!(std::isfinite(lo[i]) && std::isfinite(hi[i]) && lo[i] < hi[i])) {
-      throw std::invalid_argument(fmt::format(
-          "InputNormalizer: dimension {} needs finite low < high, got [{}, {}]", i, lo[i], hi[i]));
-    }
-    const double scale_d = 2.0 / (hi[i] - lo[i]);
-    s[i] = static_cast<float>(scale_d);
-    o[i] = static_cast<float>(-1.0 - lo[i] * scale_d);
-  }
-  const auto n = static_cast<int64_t>(lo.size());
-  scale = register_buffer("scale", torch::tensor(s).reshape({n}));
-  offset = register_buffer("offset", torch::tensor(o).reshape({n}));
+  const NormalizerAffine a = normalizer_affine(options.low(), options.high());  // validates
+  const auto n = static_cast<int64_t>(a.scale.size());
+  scale = register_buffer("scale", torch::tensor(a.scale).reshape({n}));
+  offset = register_buffer("offset", torch::tensor(a.offset).reshape({n}));
 }
 
 torch::Tensor InputNormalizerImpl::affine(const torch::Tensor& x) {

@@ -1,9 +1,13 @@
 #include "nets/q_network.h"
 
+#include <algorithm>
 #include <stdexcept>
 
 #include <fmt/format.h>
 #include <torch/torch.h>
+
+#include "nets/fused_mlp.h"
+#include "nets/mlp_kernels.h"
 
 namespace chdqn {
 
@@ -36,7 +40,15 @@ void QNetworkImpl::reset() {
         register_module("coupled_fourier", CoupledFourierLayer(o.obs_dim(), o.degree()));
   }
   feature_dim_ = basis_feature_count(o.basis(), o.obs_dim(), o.degree());
+  feature_map_ = FeatureMap(FeatureMapOptions{.basis = o.basis(),
+                                              .obs_dim = o.obs_dim(),
+                                              .degree = o.degree(),
+                                              .normalize = normalize,
+                                              .low = o.low(),
+                                              .high = o.high()});
   layers_.clear();
+  weights_.clear();
+  biases_.clear();
   int64_t in = feature_dim_;
   std::vector<int64_t> sizes = o.hidden();
   sizes.push_back(o.num_actions());
@@ -46,7 +58,14 @@ void QNetworkImpl::reset() {
     layers_.push_back(register_module(
         fmt::format("fc{}", i),
         BatchedLinear(BatchedLinearOptions(in, sizes[i]).population(o.population()))));
+    weights_.push_back(layers_.back()->weight);
+    biases_.push_back(layers_.back()->bias);
     in = sizes[i];
+  }
+  if (o.implementation() == NetworkImplementation::kFast && !kernels::blas_available()) {
+    throw std::invalid_argument(
+        "QNetwork: the fast implementation needs the BLAS library LibTorch calls (sgemm_), "
+        "which is not loaded");
   }
 }
 
@@ -68,11 +87,44 @@ torch::Tensor QNetworkImpl::basis(const torch::Tensor& z) {
   return z;
 }
 
+namespace {
+
+// Whether the fast path's plain loops can compute the feature map of `obs`: float CPU values
+// that autograd does not need to see (the feature map has no parameters; only a test would
+// differentiate through it).
+bool loops_can_take(const torch::Tensor& obs, int64_t obs_dim) {
+  return obs.dim() >= 1 && obs.size(-1) == obs_dim && obs.scalar_type() == torch::kFloat &&
+         obs.device().is_cpu() && !(torch::GradMode::is_enabled() && obs.requires_grad());
+}
+
+}  // namespace
+
 torch::Tensor QNetworkImpl::features(const torch::Tensor& obs) {
+  if (options.implementation() == NetworkImplementation::kFast &&
+      loops_can_take(obs, options.obs_dim())) {
+    return features_with_stats(obs).features;
+  }
   return basis(normalizer_.is_empty() ? obs : normalizer_->forward(obs));
 }
 
 FeatureBatch QNetworkImpl::features_with_stats(const torch::Tensor& obs) {
+  if (options.implementation() == NetworkImplementation::kFast &&
+      loops_can_take(obs, options.obs_dim())) {
+    const torch::Tensor x = obs.contiguous();
+    const auto batch_sizes = obs.sizes().slice(0, obs.dim() - 1);
+    std::vector<int64_t> out_sizes(batch_sizes.begin(), batch_sizes.end());
+    out_sizes.push_back(feature_dim_);
+    torch::Tensor phi = torch::empty(out_sizes, obs.options());
+    torch::Tensor clamped = torch::empty(batch_sizes, obs.options().dtype(torch::kInt64));
+    const int64_t rows = x.numel() / options.obs_dim();
+    const float* in = x.data_ptr<float>();
+    float* out = phi.data_ptr<float>();
+    int64_t* c = clamped.data_ptr<int64_t>();
+    for (int64_t r = 0; r < rows; ++r) {
+      c[r] = feature_map_.compute(in + r * options.obs_dim(), out + r * feature_dim_);
+    }
+    return {phi, clamped};
+  }
   if (normalizer_.is_empty()) {
     return {basis(obs), torch::zeros(obs.sizes().slice(0, obs.dim() - 1), torch::kInt64)};
   }
@@ -86,6 +138,10 @@ torch::Tensor QNetworkImpl::head(const torch::Tensor& features) {
     throw std::invalid_argument("QNetwork: [B, F] input needs population 1; use [K, B, F]");
   }
   torch::Tensor h = unbatched ? features.unsqueeze(0) : features;
+  if (options.implementation() == NetworkImplementation::kFast) {
+    const torch::Tensor q = fused_mlp(h, weights_, biases_);
+    return unbatched ? q.squeeze(0) : q;
+  }
   for (std::size_t i = 0; i < layers_.size(); ++i) {
     h = layers_[i]->forward(h);
     if (i + 1 < layers_.size()) h = torch::relu(h);
@@ -94,6 +150,26 @@ torch::Tensor QNetworkImpl::head(const torch::Tensor& features) {
 }
 
 torch::Tensor QNetworkImpl::forward(const torch::Tensor& obs) { return head(features(obs)); }
+
+void QNetworkImpl::features_into(const float* obs, float* phi, int64_t* clamped) const {
+  const int64_t d = options.obs_dim();
+  for (int64_t k = 0; k < options.population(); ++k) {
+    const int64_t c = feature_map_.compute(obs + k * d, phi + k * feature_dim_);
+    if (clamped != nullptr) clamped[k] = c;
+  }
+}
+
+void QNetworkImpl::greedy_actions(const float* phi, int64_t* actions, float* q) {
+  const int64_t k_pop = options.population();
+  const int64_t a = options.num_actions();
+  q_scratch_.resize(static_cast<std::size_t>(k_pop * a));
+  float* qv = q != nullptr ? q : q_scratch_.data();
+  fused_mlp_inference(phi, k_pop, 1, weights_, biases_, qv, act_scratch_);
+  for (int64_t k = 0; k < k_pop; ++k) {
+    const float* row = qv + k * a;
+    actions[k] = std::max_element(row, row + a) - row;
+  }
+}
 
 int64_t QNetworkImpl::parameters_per_member() const {
   return count_parameters(*this) / options.population();

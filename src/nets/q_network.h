@@ -16,6 +16,13 @@
 // (U(-1/sqrt(fan_in), 1/sqrt(fan_in)) for weights and biases), drawn from the global torch
 // generator in reset() and, for training, re-drawn per member from that member's seed with
 // `initialize()`.
+//
+// Two implementations of the same arithmetic (options.implementation, nets/implementation.h):
+// `reference` runs the modules above op by op; `fast` runs the MLP as one fused autograd node
+// (nets/fused_mlp.h) and the feature map as plain loops (nets/feature_map.h), and adds the
+// pointer-level calls a training loop makes once per environment step: `features_into`
+// (phi(s) of one state per member, with the clamp count) and `greedy_actions` (acting). The
+// parameters, their layout and initialisation are the same in both.
 #pragma once
 
 #include <cstdint>
@@ -31,7 +38,9 @@
 
 #include "nets/basis.h"
 #include "nets/batched_linear.h"
+#include "nets/feature_map.h"
 #include "nets/features.h"
+#include "nets/implementation.h"
 
 namespace chdqn {
 
@@ -47,6 +56,7 @@ struct QNetworkOptions {
   TORCH_ARG(std::vector<double>, high);      //   normalize_input false)
   TORCH_ARG(bool, normalize_input) = false;  // basis none only: feed the normalised state
   TORCH_ARG(int64_t, population) = 1;        // K
+  TORCH_ARG(NetworkImplementation, implementation) = NetworkImplementation::kReference;
 };
 
 // What one call of `features_with_stats` returns.
@@ -69,6 +79,15 @@ class QNetworkImpl : public torch::nn::Cloneable<QNetworkImpl> {
   FeatureBatch features_with_stats(const torch::Tensor& obs);
   torch::Tensor head(const torch::Tensor& features);
 
+  // The per-environment-step calls (fast on either implementation; plain loops, no tensors):
+  // obs [K, D] row-major -> phi [K, F]; clamped[k] (if non-null) receives how many of member
+  // k's D entries the normaliser clamped. The same numbers as features_with_stats.
+  void features_into(const float* obs, float* phi, int64_t* clamped = nullptr) const;
+  // Member k's greedy action (the first argmax of Q) for its one state phi[k * F, (k + 1) * F);
+  // q (if non-null) receives the Q-values [K, A]. No autograd is recorded. The same Q-values
+  // as head() (bit-identical: the same BLAS calls).
+  void greedy_actions(const float* phi, int64_t* actions, float* q = nullptr);
+
   int64_t feature_dim() const { return feature_dim_; }
   bool uses_normalizer() const { return !normalizer_.is_empty(); }
   // Trainable parameters of one member (sum of numel / K).
@@ -84,6 +103,9 @@ class QNetworkImpl : public torch::nn::Cloneable<QNetworkImpl> {
   FourierLayer fourier_{nullptr};
   CoupledFourierLayer coupled_fourier_{nullptr};
   std::vector<BatchedLinear> layers_;
+  std::vector<torch::Tensor> weights_, biases_;  // the layers' parameters, for the fast path
+  FeatureMap feature_map_;
+  std::vector<float> q_scratch_, act_scratch_;  // greedy_actions' buffers
   int64_t feature_dim_ = 0;
 };
 TORCH_MODULE(QNetwork);

@@ -1,0 +1,135 @@
+#include "nets/mlp_kernels.h"
+
+#include <dlfcn.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <stdexcept>
+#include <string_view>
+
+namespace chdqn::kernels {
+namespace {
+
+// Fortran BLAS, column-major.
+using SgemmFn = void (*)(const char* transa, const char* transb, const int* m, const int* n,
+                         const int* k, const float* alpha, const float* a, const int* lda,
+                         const float* b, const int* ldb, const float* beta, float* c,
+                         const int* ldc);
+
+SgemmFn sgemm() {
+  static const auto fn = reinterpret_cast<SgemmFn>(dlsym(RTLD_DEFAULT, "sgemm_"));
+  if (fn == nullptr) {
+    throw std::runtime_error(
+        "fast network path: no BLAS sgemm_ in the process (LibTorch without BLAS?); use "
+        "network.implementation: reference");
+  }
+  return fn;
+}
+
+// LibTorch's threshold below which bmm / baddbmm use their own loop instead of BLAS.
+constexpr int64_t kNaiveBelow = 400;
+
+// Column-major C[mc, nc] = alpha * op(A)[mc, kc] @ op(B)[kc, nc] + beta * C.
+void call_sgemm(char ta, char tb, int64_t mc, int64_t nc, int64_t kc, const float* a, int64_t lda,
+                const float* b, int64_t ldb, float beta, float* c, int64_t ldc) {
+  const int m = static_cast<int>(mc), n = static_cast<int>(nc), k = static_cast<int>(kc);
+  const int la = static_cast<int>(lda), lb = static_cast<int>(ldb), lc = static_cast<int>(ldc);
+  const float alpha = 1.0F;
+  sgemm()(&ta, &tb, &m, &n, &k, &alpha, a, &la, b, &lb, &beta, c, &lc);
+}
+
+}  // namespace
+
+bool blas_available() { return dlsym(RTLD_DEFAULT, "sgemm_") != nullptr; }
+
+void linear_forward(int64_t m, int64_t k, int64_t n, const float* a, const float* w,
+                    const float* bias, float* c) {
+  // baddbmm_out_cpu copies the (expanded) bias into the result, then accumulates with beta = 1.
+  for (int64_t i = 0; i < m; ++i) {
+    for (int64_t j = 0; j < n; ++j) c[i * n + j] = bias[j];
+  }
+  if (k * m * n < kNaiveBelow) {
+    for (int64_t i = 0; i < m; ++i) {
+      for (int64_t j = 0; j < n; ++j) {
+        float r = c[i * n + j];
+        for (int64_t p = 0; p < k; ++p) r += a[i * k + p] * w[p * n + j];
+        c[i * n + j] = r;
+      }
+    }
+    return;
+  }
+  // Row-major C = A W is column-major C^T = W^T A^T: sgemm("N", "N", n, m, k, W, A).
+  call_sgemm('N', 'N', n, m, k, w, n, a, k, 1.0F, c, n);
+}
+
+void matmul_at_b(int64_t m, int64_t k, int64_t n, const float* a, const float* g, float* c) {
+  // bmm(a^T [k, m], g [m, n]): contraction m.
+  if (m * k * n < kNaiveBelow) {
+    for (int64_t i = 0; i < k; ++i) {
+      for (int64_t j = 0; j < n; ++j) {
+        float r = 0.0F;
+        for (int64_t p = 0; p < m; ++p) r += a[p * k + i] * g[p * n + j];
+        c[i * n + j] = r;
+      }
+    }
+    return;
+  }
+  call_sgemm('N', 'T', n, k, m, g, n, a, k, 0.0F, c, n);
+}
+
+void matmul_a_bt(int64_t m, int64_t n, int64_t k, const float* g, const float* w, float* c) {
+  // bmm(g [m, n], w^T [n, k]): contraction n.
+  if (n * m * k < kNaiveBelow) {
+    for (int64_t i = 0; i < m; ++i) {
+      for (int64_t j = 0; j < k; ++j) {
+        float r = 0.0F;
+        for (int64_t p = 0; p < n; ++p) r += g[i * n + p] * w[j * n + p];
+        c[i * k + j] = r;
+      }
+    }
+    return;
+  }
+  call_sgemm('T', 'N', k, m, n, w, n, g, n, 0.0F, c, k);
+}
+
+void relu_inplace(float* x, int64_t size) {
+  for (int64_t i = 0; i < size; ++i) x[i] = x[i] < 0.0F ? 0.0F : x[i];
+}
+
+void relu_backward_inplace(float* g, const float* y, int64_t size) {
+  for (int64_t i = 0; i < size; ++i) g[i] = y[i] <= 0.0F ? 0.0F : g[i];
+}
+
+void add_inplace(float* dst, const float* src, int64_t size) {
+  for (int64_t i = 0; i < size; ++i) dst[i] = dst[i] + src[i];
+}
+
+namespace {
+
+using CosFn = float (*)(float);
+
+float std_cos(float x) { return std::cos(x); }
+
+CosFn libtorch_cos() {
+  // LibTorch 1.13 picks AVX-512 or AVX2 kernels when the CPU has AVX2 and FMA (and more for
+  // AVX-512) unless ATEN_CPU_CAPABILITY says otherwise; both call SLEEF's u10 cosf, which
+  // libtorch_cpu loads (libsleef.so.3).
+  const char* forced = std::getenv("ATEN_CPU_CAPABILITY");
+  const bool vector_kernels = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") &&
+                              !(forced != nullptr && std::string_view(forced) == "default");
+  if (vector_kernels) {
+    if (auto* fn = reinterpret_cast<CosFn>(dlsym(RTLD_DEFAULT, "Sleef_cosf1_u10purecfma"))) {
+      return fn;
+    }
+  }
+  return &std_cos;
+}
+
+}  // namespace
+
+float cos(float x) {
+  static const CosFn fn = libtorch_cos();
+  return fn(x);
+}
+
+}  // namespace chdqn::kernels

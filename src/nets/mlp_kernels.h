@@ -1,0 +1,43 @@
+// The arithmetic of one batched linear layer, its ReLU and their gradients for one population
+// member, as row-major float loops and BLAS calls that compute exactly what LibTorch 1.13's CPU
+// kernels compute for baddbmm / bmm / relu / threshold_backward (no LibTorch here: plain
+// pointers, so the fast path pays no dispatcher, TensorIterator or allocation per op).
+//
+// LibTorch's bmm family splits a batch into one GEMM per member, and
+//   * below 400 multiply-adds per member (contraction x rows x cols < 400) runs its own naive
+//     triple loop (baddbmm_cpu_kernel): r = bias; r += a[i][k] * b[k][j] for k = 0, 1, ..;
+//   * otherwise calls the BLAS sgemm_ that libtorch_cpu is linked against, treating the
+//     row-major result as a column-major transposed one (addmm_impl_cpu_).
+// These functions make the same choice and the same call, with the same arguments, so the
+// results are bit-identical (tests/test_nets.cpp checks every function against LibTorch for
+// the network shapes the project uses and for odd ones). sgemm_ is looked up with
+// dlsym(RTLD_DEFAULT): the very function LibTorch calls.
+#pragma once
+
+#include <cstdint>
+
+namespace chdqn::kernels {
+
+// True if the BLAS sgemm_ LibTorch uses was found (the fast path needs it).
+bool blas_available();
+
+// c[m, n] = bias[n] + a[m, k] @ w[k, n]            (baddbmm(bias [1, n], a, w) for one member)
+void linear_forward(int64_t m, int64_t k, int64_t n, const float* a, const float* w,
+                    const float* bias, float* c);
+// c[k, n] = a[m, k]^T @ g[m, n]                       (bmm(a^T, g): the weight gradient)
+void matmul_at_b(int64_t m, int64_t k, int64_t n, const float* a, const float* g, float* c);
+// c[m, k] = g[m, n] @ w[k, n]^T                       (bmm(g, w^T): the input gradient)
+void matmul_a_bt(int64_t m, int64_t n, int64_t k, const float* g, const float* w, float* c);
+// x <- max(x, 0) as clamp_min(x, 0) computes it: x < 0 ? 0 : x (NaN and -0 pass through).
+void relu_inplace(float* x, int64_t size);
+// g <- (y <= 0 ? 0 : g), threshold_backward(g, y, 0) with y the ReLU's output.
+void relu_backward_inplace(float* g, const float* y, int64_t size);
+// dst += src, element by element (what AccumulateGrad's `grad += new_grad` does).
+void add_inplace(float* dst, const float* src, int64_t size);
+// cos(x) as LibTorch's CPU kernel computes it: SLEEF's cosf (1.0-ulp variant) on CPUs where
+// LibTorch runs its AVX2 / AVX-512 kernels (the scalar FMA build of the same algorithm gives the
+// same bits as the vector ones), std::cos where it runs its default kernels (no AVX2 + FMA, or
+// ATEN_CPU_CAPABILITY=default).
+float cos(float x);
+
+}  // namespace chdqn::kernels
