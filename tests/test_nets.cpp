@@ -18,6 +18,7 @@
 #include "nets/mlp_kernels.h"
 #include "nets/param_table.h"
 #include "nets/q_network.h"
+#include "test_util.h"
 
 using namespace chdqn;
 
@@ -586,6 +587,25 @@ TEST_CASE("fast implementation: the same Q-values and gradients as the reference
   }
 }
 
+TEST_CASE("fast implementation: clone() and load() keep the fast path on the right weights",
+          "[nets][fast]") {
+  // Cloneable::clone replaces the layers' parameter tensors after reset(): the fast path must
+  // read the clone's, not the tensors reset() made (the target network is a clone).
+  QNetwork fast = make_network(kVariants[2], 2, NetworkImplementation::kFast);
+  auto target = std::dynamic_pointer_cast<QNetworkImpl>(fast->clone());
+  FlatParameters flat(*target, 2, false);
+  const auto phi = fast->features(cartpole_states(2, 8)).detach();
+  torch::InferenceMode guard;
+  CHECK(same(target->head(phi), fast->head(phi)));
+  flat.data().mul_(0.5);
+  CHECK_FALSE(same(target->head(phi), fast->head(phi)));
+  std::vector<float> q(4);
+  std::vector<int64_t> a(2);
+  const auto one = phi.slice(1, 0, 1).contiguous();
+  target->greedy_actions(one.data_ptr<float>(), a.data(), q.data());
+  CHECK(same(torch::tensor(q).reshape({2, 1, 2}), target->head(one)));
+}
+
 TEST_CASE("fast implementation: gradients reach a differentiable input", "[nets][fast]") {
   QNetwork ref = make_network(kVariants[0], 2, NetworkImplementation::kReference);
   QNetwork fast = make_network(kVariants[0], 2, NetworkImplementation::kFast);
@@ -600,4 +620,48 @@ TEST_CASE("fast implementation: gradients reach a differentiable input", "[nets]
   auto s = x0.slice(0, 0, 1).clone().requires_grad_(true);
   cheb->forward(s).sum().backward();
   CHECK(s.grad().defined());
+}
+
+TEST_CASE("fast implementation: a training run gives the reference's curves, byte for byte",
+          "[nets][fast][train]") {
+  // Trainer<CartPole> as it stands (reference features, acting, targets, loss, backward, Adam,
+  // greedy evaluations, checkpoints), with both networks switched to the fast implementation
+  // after construction: what the trainer gets once it builds them with it.
+  const std::string model = GENERATE("mlp", "cheb4", "fourier");
+  const int population = GENERATE(1, 3);
+  CAPTURE(model, population);
+  const auto run = [&](const std::filesystem::path& out, NetworkImplementation impl) {
+    RunConfig c = default_run_config("CartPole-v1");
+    c.out_dir = out.string();
+    c.run_name = "seed{seed}";
+    set_paper_model(c.network, model == "fourier" ? "cheb4" : model);
+    if (model == "fourier") c.network.basis = Basis::kFourier;
+    c.budget = {.episodes = 0, .steps = 2500};
+    c.dqn.learning_starts = 500;
+    c.evaluation = {.every_episodes = 20, .episodes = 2};
+    c.checkpoint.every_episodes = 0;
+    std::vector<MemberSpec> members;
+    for (int k = 0; k < population; ++k) {
+      RunConfig m = c;
+      m.seed = static_cast<uint64_t>(k);
+      members.push_back(MemberSpec{.config = m, .resolved_yaml = "", .fingerprint = "x"});
+    }
+    Trainer<CartPole> t(members, TrainOptions{.quiet = true});
+    t.policy()->options.implementation(impl);
+    t.target()->options.implementation(impl);
+    REQUIRE(t.run().all_completed());
+  };
+  test::TempDir ref, fast;
+  run(ref.path(), NetworkImplementation::kReference);
+  run(fast.path(), NetworkImplementation::kFast);
+  for (int k = 0; k < population; ++k) {
+    for (const char* file : {"curve.csv", "eval.csv"}) {
+      CAPTURE(k, file);
+      const auto dir = fmt::format("seed{}", k);
+      const auto a = test::without_last_column(test::slurp(ref.path() / dir / file));
+      const auto b = test::without_last_column(test::slurp(fast.path() / dir / file));
+      CHECK(a.size() > 40);
+      CHECK(a == b);
+    }
+  }
 }

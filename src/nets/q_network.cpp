@@ -47,8 +47,6 @@ void QNetworkImpl::reset() {
                                               .low = o.low(),
                                               .high = o.high()});
   layers_.clear();
-  weights_.clear();
-  biases_.clear();
   int64_t in = feature_dim_;
   std::vector<int64_t> sizes = o.hidden();
   sizes.push_back(o.num_actions());
@@ -58,8 +56,6 @@ void QNetworkImpl::reset() {
     layers_.push_back(register_module(
         fmt::format("fc{}", i),
         BatchedLinear(BatchedLinearOptions(in, sizes[i]).population(o.population()))));
-    weights_.push_back(layers_.back()->weight);
-    biases_.push_back(layers_.back()->bias);
     in = sizes[i];
   }
   if (o.implementation() == NetworkImplementation::kFast && !kernels::blas_available()) {
@@ -139,7 +135,9 @@ torch::Tensor QNetworkImpl::head(const torch::Tensor& features) {
   }
   torch::Tensor h = unbatched ? features.unsqueeze(0) : features;
   if (options.implementation() == NetworkImplementation::kFast) {
-    const torch::Tensor q = fused_mlp(h, weights_, biases_);
+    std::vector<torch::Tensor> weights, biases;
+    layer_parameters(weights, biases);
+    const torch::Tensor q = fused_mlp(h, weights, biases);
     return unbatched ? q.squeeze(0) : q;
   }
   for (std::size_t i = 0; i < layers_.size(); ++i) {
@@ -150,6 +148,16 @@ torch::Tensor QNetworkImpl::head(const torch::Tensor& features) {
 }
 
 torch::Tensor QNetworkImpl::forward(const torch::Tensor& obs) { return head(features(obs)); }
+
+void QNetworkImpl::layer_parameters(std::vector<torch::Tensor>& weights,
+                                    std::vector<torch::Tensor>& biases) const {
+  weights.reserve(layers_.size());
+  biases.reserve(layers_.size());
+  for (const auto& layer : layers_) {
+    weights.push_back(layer->weight);
+    biases.push_back(layer->bias);
+  }
+}
 
 void QNetworkImpl::features_into(const float* obs, float* phi, int64_t* clamped) const {
   const int64_t d = options.obs_dim();
@@ -164,7 +172,9 @@ void QNetworkImpl::greedy_actions(const float* phi, int64_t* actions, float* q) 
   const int64_t a = options.num_actions();
   q_scratch_.resize(static_cast<std::size_t>(k_pop * a));
   float* qv = q != nullptr ? q : q_scratch_.data();
-  fused_mlp_inference(phi, k_pop, 1, weights_, biases_, qv, act_scratch_);
+  std::vector<torch::Tensor> weights, biases;
+  layer_parameters(weights, biases);
+  fused_mlp_inference(phi, k_pop, 1, weights, biases, qv, act_scratch_);
   for (int64_t k = 0; k < k_pop; ++k) {
     const float* row = qv + k * a;
     actions[k] = std::max_element(row, row + a) - row;

@@ -97,13 +97,16 @@ class QNetworkImpl : public torch::nn::Cloneable<QNetworkImpl> {
 
  private:
   torch::Tensor basis(const torch::Tensor& z);  // the basis expansion of normalised input
+  // The layers' weights and biases, read at each call: Cloneable::clone() replaces the
+  // layers' parameter tensors after reset(), so they cannot be cached.
+  void layer_parameters(std::vector<torch::Tensor>& weights,
+                        std::vector<torch::Tensor>& biases) const;
 
   InputNormalizer normalizer_{nullptr};
   ChebyshevLayer chebyshev_{nullptr};
   FourierLayer fourier_{nullptr};
   CoupledFourierLayer coupled_fourier_{nullptr};
   std::vector<BatchedLinear> layers_;
-  std::vector<torch::Tensor> weights_, biases_;  // the layers' parameters, for the fast path
   FeatureMap feature_map_;
   std::vector<float> q_scratch_, act_scratch_;  // greedy_actions' buffers
   int64_t feature_dim_ = 0;
