@@ -10,11 +10,14 @@
 #include <torch/torch.h>
 #include <catch2/catch.hpp>
 
+#include "dqn/flat_adam.h"
+#include "dqn/replay.h"
 #include "dqn/trainer.h"
 #include "envs/registry.h"
 #include "nets/feature_map.h"
 #include "nets/features.h"
 #include "nets/flat_parameters.h"
+#include "nets/fused_mlp.h"
 #include "nets/mlp_kernels.h"
 #include "nets/param_table.h"
 #include "nets/q_network.h"
@@ -460,6 +463,38 @@ TEST_CASE("fast implementation: the kernels compute what LibTorch's bmm / baddbm
   CHECK(same(gr, torch::threshold_backward(grad, ref, 0)));
 }
 
+TEST_CASE("fast implementation: the bias gradient's sum is LibTorch's, in its order",
+          "[nets][fast]") {
+  // kernels::sum_rows reproduces at::sum over the rows of [rows, cols] blocks for the vector
+  // width of LibTorch's kernels on this CPU; shapes well beyond the ones it is checked on at
+  // start-up, magnitudes spread so that a different order would show.
+  const std::vector<int64_t> all_rows = {2, 3, 7, 16, 17, 63, 64, 65, 256, 1000};
+  const std::vector<int64_t> all_cols = {2,  3,  5,  8,   16,  24,  31, 32,
+                                         33, 64, 71, 100, 128, 129, 200};
+  bool some_width_matches = false;
+  for (const int64_t vec : {8, 16}) {
+    bool all = true;
+    for (const int64_t rows : all_rows) {
+      for (const int64_t cols : all_cols) {
+        const auto t =
+            torch::randn({2, rows, cols}) * torch::exp(torch::randn({2, rows, cols}) * 3);
+        const auto expected = t.sum(1, true);
+        auto got = torch::empty_like(expected);
+        for (int64_t k = 0; k < 2; ++k) {
+          kernels::sum_rows(t.data_ptr<float>() + k * rows * cols, rows, cols, vec,
+                            got.data_ptr<float>() + k * cols);
+        }
+        all = all && same(got, expected);
+      }
+    }
+    some_width_matches = some_width_matches || all;
+  }
+  CHECK(some_width_matches);
+  // The start-up check found the width too (else the fast path sums with at::sum: still exact,
+  // slower).
+  CHECK(fused_mlp_sum_vec_size() > 0);
+}
+
 TEST_CASE("fast implementation: FeatureMap is the tensor feature map", "[nets][fast]") {
   for (const auto& v : kVariants) {
     CAPTURE(v.name);
@@ -587,6 +622,53 @@ TEST_CASE("fast implementation: the same Q-values and gradients as the reference
   }
 }
 
+TEST_CASE("fast implementation: regress and max_q are the trainer's loss, backward and targets",
+          "[nets][fast]") {
+  const int64_t population = GENERATE(1, 3);
+  const bool huber = GENERATE(false, true);
+  const bool flat = GENERATE(false, true);
+  for (const auto& v : kVariants) {
+    CAPTURE(v.name, population, huber, flat);
+    QNetwork ref = make_network(v, population, NetworkImplementation::kReference);
+    QNetwork fast = make_network(v, population, NetworkImplementation::kFast);
+    std::optional<FlatParameters> ref_flat, fast_flat;
+    if (flat) {
+      ref_flat.emplace(*ref, population, true);
+      fast_flat.emplace(*fast, population, true);
+    }
+    const auto phi = ref->features(cartpole_states(population, 64)).detach();
+    const auto action = torch::randint(0, 2, {population, 64}, torch::kInt64);
+    const auto y = torch::randn({population, 64}) * 3;  // both sides of the Huber threshold
+    const RegressionLoss kind{.huber = huber, .huber_delta = 1.0};
+    std::vector<float> loss_ref(population), loss_fast(population), q_ref(population),
+        q_fast(population);
+    for (int pass = 0; pass < 2; ++pass) {  // the second accumulates onto the first
+      ref->regress(phi, action, y, kind, loss_ref.data(), q_ref.data());
+      fast->regress(phi, action, y, kind, loss_fast.data(), q_fast.data());
+      CHECK(loss_ref == loss_fast);
+      CHECK(q_ref == q_fast);
+      const auto pr = ref->named_parameters();
+      const auto pf = fast->named_parameters();
+      for (const auto& item : pr) {
+        CAPTURE(item.key(), pass);
+        CHECK(same(item.value().grad(), pf[item.key()].grad()));
+      }
+    }
+    // The trainer's own expressions give the same loss.
+    const auto q_sa = ref->head(phi).gather(2, action.unsqueeze(2)).squeeze(2).detach();
+    const auto expected = huber ? torch::huber_loss(q_sa, y, at::Reduction::None, 1.0).mean(1)
+                                : (q_sa - y).square().mean(1);
+    CHECK(same(torch::tensor(loss_fast), expected));
+    // Targets: max over actions, as head(phi).amax(2).
+    std::vector<float> m_ref(population * 64), m_fast(population * 64);
+    ref->max_q(phi, m_ref.data());
+    fast->max_q(phi, m_fast.data());
+    CHECK(m_ref == m_fast);
+    torch::InferenceMode guard;
+    CHECK(same(torch::tensor(m_fast).reshape({population, 64}), ref->head(phi).amax(2)));
+  }
+}
+
 TEST_CASE("fast implementation: clone() and load() keep the fast path on the right weights",
           "[nets][fast]") {
   // Cloneable::clone replaces the layers' parameter tensors after reset(): the fast path must
@@ -664,4 +746,110 @@ TEST_CASE("fast implementation: a training run gives the reference's curves, byt
       CHECK(a == b);
     }
   }
+}
+
+namespace {
+
+// One DQN learner: policy, target (a clone), flat buffers, Adam and a replay memory of made-up
+// transitions - Trainer's pieces, so that Trainer::train_step's body can be run two ways.
+struct Learner {
+  QNetwork policy{nullptr};
+  QNetwork target{nullptr};
+  std::optional<FlatParameters> policy_flat, target_flat;
+  std::optional<FlatAdam> adam;
+  std::optional<ReplayMemory> replay;
+  std::vector<Rng> rngs;
+
+  Learner(const std::string& model, int64_t population, NetworkImplementation impl) {
+    policy = make_network(model == "mlp" ? kVariants[0] : kVariants[2], population, impl);
+    target = std::dynamic_pointer_cast<QNetworkImpl>(policy->clone());
+    policy_flat.emplace(*policy, population, true);
+    target_flat.emplace(*target, population, false);
+    adam.emplace(*policy_flat, FlatAdamOptions{.lr = 1e-3});
+    replay.emplace(population, 512, policy->feature_dim(), 64);
+    torch::manual_seed(5);  // the same transitions for every learner
+    const int64_t f = policy->feature_dim();
+    for (int i = 0; i < 300; ++i) {
+      const auto s = policy->features(cartpole_states(population, 2)).contiguous();
+      for (int64_t k = 0; k < population; ++k) {
+        const float* p = s.data_ptr<float>() + k * 2 * f;
+        replay->store(k, p, i % 2, i % 7 == 0 ? 0.0F : 1.0F, p + f, i % 11 == 0);
+      }
+      replay->advance();
+    }
+    for (int64_t k = 0; k < population; ++k) rngs.emplace_back(k, Stream::kReplay);
+  }
+};
+
+constexpr double kGamma = 0.99;
+
+// Trainer::train_step's body as it stands (reference or fast head, autograd loss).
+void trainer_update(Learner& l, std::vector<float>& loss, std::vector<float>& q) {
+  const ReplayBatch& batch = l.replay->sample(l.rngs);
+  torch::Tensor y;
+  {
+    torch::InferenceMode guard;
+    const torch::Tensor next_max = l.target->head(batch.next_phi).amax(2);
+    y = torch::where(batch.terminated, batch.reward, batch.reward + kGamma * next_max);
+  }
+  const auto q_sa = l.policy->head(batch.phi).gather(2, batch.action.unsqueeze(2)).squeeze(2);
+  const auto per_member = (q_sa - y).square().mean(1);
+  l.policy_flat->zero_grad();
+  per_member.sum().backward();
+  l.adam->step();
+  const auto mean_q = q_sa.detach().mean(1);
+  std::copy_n(per_member.detach().data_ptr<float>(), loss.size(), loss.begin());
+  std::copy_n(mean_q.data_ptr<float>(), q.size(), q.begin());
+}
+
+// The same update with the pointer-level calls: max_q for the targets (y in a loop, in the
+// float arithmetic of `reward + gamma * next_max`), regress for loss and backward.
+void regress_update(Learner& l, std::vector<float>& loss, std::vector<float>& q) {
+  const ReplayBatch& batch = l.replay->sample(l.rngs);
+  const int64_t n = batch.reward.numel();
+  std::vector<float> next_max(n), y(n);
+  l.target->max_q(batch.next_phi, next_max.data());
+  const float* r = batch.reward.data_ptr<float>();
+  const bool* term = batch.terminated.data_ptr<bool>();
+  const auto gamma = static_cast<float>(kGamma);
+  for (int64_t i = 0; i < n; ++i) y[i] = term[i] ? r[i] : r[i] + next_max[i] * gamma;
+  l.policy_flat->zero_grad();
+  l.policy->regress(batch.phi, batch.action, torch::from_blob(y.data(), batch.reward.sizes()), {},
+                    loss.data(), q.data());
+  l.adam->step();
+}
+
+}  // namespace
+
+TEST_CASE("fast implementation: DQN updates through regress / max_q leave the same weights",
+          "[nets][fast]") {
+  const std::string model = GENERATE("mlp", "cheb4");
+  const int64_t population = GENERATE(1, 3);
+  CAPTURE(model, population);
+  Learner ref(model, population, NetworkImplementation::kReference);
+  Learner head(model, population, NetworkImplementation::kFast);
+  Learner pointer(model, population, NetworkImplementation::kFast);
+  std::vector<float> loss[3], q[3];
+  for (int i = 0; i < 3; ++i) {
+    loss[i].resize(population);
+    q[i].resize(population);
+  }
+  for (int step = 1; step <= 40; ++step) {
+    CAPTURE(step);
+    trainer_update(ref, loss[0], q[0]);
+    trainer_update(head, loss[1], q[1]);
+    regress_update(pointer, loss[2], q[2]);
+    CHECK(loss[0] == loss[1]);
+    CHECK(loss[0] == loss[2]);
+    CHECK(q[0] == q[2]);
+    if (step % 15 == 0) {
+      for (Learner* l : {&ref, &head, &pointer}) {
+        torch::NoGradGuard no_grad;
+        l->target_flat->data().copy_(l->policy_flat->data());
+      }
+    }
+  }
+  CHECK(same(ref.policy_flat->data(), head.policy_flat->data()));
+  CHECK(same(ref.policy_flat->data(), pointer.policy_flat->data()));
+  CHECK(same(ref.adam->exp_avg_sq(), pointer.adam->exp_avg_sq()));
 }

@@ -1,6 +1,9 @@
 #include "nets/fused_mlp.h"
 
 #include <algorithm>
+#include <cmath>
+#include <functional>
+#include <limits>
 #include <stdexcept>
 
 #include <fmt/format.h>
@@ -54,15 +57,28 @@ std::vector<LayerRef> layer_refs(int64_t population, const std::vector<torch::Te
   return refs;
 }
 
+void check_input(const torch::Tensor& x, int64_t in) {
+  if (x.dim() != 3 || x.scalar_type() != torch::kFloat || !x.device().is_cpu() || x.size(2) != in) {
+    throw std::invalid_argument(
+        fmt::format("fused_mlp: input must be a float CPU tensor [K, B, {}]", in));
+  }
+}
+
+int64_t hidden_total(const std::vector<LayerRef>& layers) {
+  int64_t h = 0;
+  for (std::size_t l = 0; l + 1 < layers.size(); ++l) h += layers[l].out;
+  return h;
+}
+
 // Forward of every layer for every member. acts (nullable) receives layer l's ReLU output as a
 // [K, B, out_l] block at offset K * B * (out_0 + .. + out_{l-1}); with acts == nullptr the hidden
-// activations go to two ping-pong halves of `scratch`.
+// activations go to two ping-pong halves of `pingpong`.
 void forward_all(const float* x, int64_t k_pop, int64_t batch, const std::vector<LayerRef>& layers,
-                 float* q, float* acts, std::vector<float>& scratch) {
+                 float* q, float* acts, std::vector<float>& pingpong) {
   const std::size_t last = layers.size() - 1;
   int64_t widest = 0;
   for (std::size_t l = 0; l < last; ++l) widest = std::max(widest, layers[l].out);
-  if (acts == nullptr) scratch.resize(static_cast<std::size_t>(2 * batch * widest));
+  if (acts == nullptr) pingpong.resize(static_cast<std::size_t>(2 * batch * widest));
   for (int64_t k = 0; k < k_pop; ++k) {
     const float* in = x + k * batch * layers[0].in;
     int64_t acts_offset = 0;
@@ -75,7 +91,7 @@ void forward_all(const float* x, int64_t k_pop, int64_t batch, const std::vector
         out = acts + acts_offset + k * batch * L.out;
         acts_offset += k_pop * batch * L.out;
       } else {
-        out = scratch.data() + (l % 2) * batch * widest;
+        out = pingpong.data() + (l % 2) * batch * widest;
       }
       kernels::linear_forward(batch, L.in, L.out, in, L.weight + k * L.weight_stride,
                               L.bias + k * L.bias_stride, out);
@@ -85,23 +101,143 @@ void forward_all(const float* x, int64_t k_pop, int64_t batch, const std::vector
   }
 }
 
+// The vector width (8 or 16 floats) for which kernels::sum_rows reproduces LibTorch's sum over
+// the batch dimension of [K, B, N] blocks, found once by comparing them on shapes that tell the
+// summation orders apart; 0 if neither matches (then at::sum is used).
+int64_t libtorch_sum_vec_size() {
+  static const int64_t vec = [] {
+    torch::InferenceMode guard;
+    auto gen = at::detail::createCPUGenerator(20261215);
+    const std::vector<std::array<int64_t, 3>> shapes = {
+        {2, 64, 64},  {1, 64, 2}, {1, 37, 3},   {1, 64, 71},  {1, 20, 48},
+        {1, 100, 40}, {3, 5, 7},  {1, 64, 128}, {1, 33, 100}, {1, 512, 24}};
+    for (const int64_t v : {8, 16}) {
+      bool all = true;
+      for (const auto& s : shapes) {
+        const auto t = torch::randn({s[0], s[1], s[2]}, gen) *
+                       torch::exp(torch::randn({s[0], s[1], s[2]}, gen) * 3);
+        const auto expected = t.sum(1, /*keepdim=*/true);
+        auto mine = torch::empty_like(expected);
+        for (int64_t k = 0; k < s[0]; ++k) {
+          kernels::sum_rows(t.data_ptr<float>() + k * s[1] * s[2], s[1], s[2], v,
+                            mine.data_ptr<float>() + k * s[2]);
+        }
+        all = all && torch::equal(mine, expected);
+      }
+      if (all) return v;
+    }
+    return int64_t{0};
+  }();
+  return vec;
+}
+
+// The bias gradient of a layer: g [K, B, N] summed over B into gb [K, N], as autograd's sum_to
+// does (no reduction at all when B = 1).
+void bias_gradient(const float* g, int64_t k_pop, int64_t batch, int64_t n, float* gb) {
+  if (batch == 1) {
+    std::copy_n(g, k_pop * n, gb);
+    return;
+  }
+  const int64_t vec = libtorch_sum_vec_size();
+  // A multi-threaded LibTorch reduction may split the columns differently: then its own sum.
+  const bool serial = at::get_num_threads() == 1 || k_pop * batch * n < at::internal::GRAIN_SIZE;
+  if (vec > 0 && serial && n >= 2) {
+    for (int64_t k = 0; k < k_pop; ++k)
+      kernels::sum_rows(g + k * batch * n, batch, n, vec, gb + k * n);
+    return;
+  }
+  const auto sums =
+      torch::from_blob(const_cast<float*>(g), {k_pop, batch, n}).sum(1, /*keepdim=*/true);
+  std::copy_n(sums.data_ptr<float>(), k_pop * n, gb);
+}
+
+// Layer l's gradients, row-major scratch valid during the call: weight [K, in, out], bias [K, out].
+using GradSink = std::function<void(std::size_t layer, const float* weight, const float* bias)>;
+
+// Backward of every layer from dq = dL/dQ [K, B, A]; dx (nullable) receives dL/dx [K, B, in_0].
+void backward_all(const float* x, const float* acts, int64_t k_pop, int64_t batch,
+                  const std::vector<LayerRef>& layers, const float* dq, float* dx,
+                  FusedMlpScratch& s, const GradSink& sink) {
+  const std::size_t n = layers.size();
+  std::vector<int64_t> act_offset(n, 0);
+  int64_t widest = 0, weights = 0, outs = 0;
+  for (std::size_t l = 0; l < n; ++l) {
+    if (l > 0) act_offset[l] = act_offset[l - 1] + k_pop * batch * layers[l - 1].out;
+    widest = std::max({widest, layers[l].in, layers[l].out});
+    weights = std::max(weights, layers[l].in * layers[l].out);
+    outs = std::max(outs, layers[l].out);
+  }
+  s.grad_a.resize(static_cast<std::size_t>(k_pop * batch * widest));
+  s.grad_b.resize(s.grad_a.size());
+  s.weight_grad.resize(static_cast<std::size_t>(k_pop * weights));
+  s.bias_grad.resize(static_cast<std::size_t>(k_pop * outs));
+  float* buffers[2] = {s.grad_a.data(), s.grad_b.data()};
+  const float* g = dq;  // dL/d(layer output) [K, B, out]
+  for (std::size_t li = n; li-- > 0;) {
+    const LayerRef& L = layers[li];
+    const float* input = li == 0 ? x : acts + act_offset[li - 1];
+    bias_gradient(g, k_pop, batch, L.out, s.bias_grad.data());
+    for (int64_t k = 0; k < k_pop; ++k) {
+      kernels::matmul_at_b(batch, L.in, L.out, input + k * batch * L.in, g + k * batch * L.out,
+                           s.weight_grad.data() + k * L.in * L.out);
+    }
+    sink(li, s.weight_grad.data(), s.bias_grad.data());
+    if (li == 0 && dx == nullptr) break;
+    float* g_in = li == 0 ? dx : buffers[li % 2];
+    for (int64_t k = 0; k < k_pop; ++k) {
+      kernels::matmul_a_bt(batch, L.out, L.in, g + k * batch * L.out,
+                           L.weight + k * L.weight_stride, g_in + k * batch * L.in);
+    }
+    if (li > 0) kernels::relu_backward_inplace(g_in, input, k_pop * batch * L.in);
+    g = g_in;
+  }
+}
+
+// Whether `grad` can take a member-major add: [K, ...] with every member's block row-major.
+bool addable(const torch::Tensor& grad, const torch::Tensor& param) {
+  if (!grad.defined() || grad.sizes() != param.sizes() || grad.scalar_type() != torch::kFloat) {
+    return false;
+  }
+  return grad.stride(2) == 1 && (grad.size(1) == 1 || grad.stride(1) == grad.size(2));
+}
+
+// grad[k] += src[k] for every member, src [K, per_member] row-major.
+void add_members(torch::Tensor& grad, const float* src) {
+  const int64_t members = grad.size(0);
+  const int64_t per_member = grad.numel() / members;
+  float* dst = grad.data_ptr<float>();
+  for (int64_t k = 0; k < members; ++k) {
+    kernels::add_inplace(dst + k * grad.stride(0), src + k * per_member, per_member);
+  }
+}
+
+// AccumulateGrad's effect for a parameter: grad += g, or grad = g when there is none yet.
+void accumulate(torch::Tensor& param, const float* g) {
+  torch::Tensor& grad = param.mutable_grad();
+  if (!grad.defined()) grad = torch::zeros_like(param);
+  if (addable(grad, param)) {
+    add_members(grad, g);
+  } else {
+    torch::NoGradGuard no_grad;
+    grad.add_(torch::from_blob(const_cast<float*>(g), param.sizes()));
+  }
+}
+
 class FusedMlpFunction : public torch::autograd::Function<FusedMlpFunction> {
  public:
   // params: w0, b0, w1, b1, ...
   static torch::Tensor forward(AutogradContext* ctx, const torch::Tensor& x_in,
                                at::TensorList params) {
     const torch::Tensor x = x_in.contiguous();
-    const int64_t k_pop = x.size(0);
-    const int64_t batch = x.size(1);
     std::vector<torch::Tensor> weights, biases;
     for (std::size_t i = 0; i < params.size(); i += 2) {
       weights.push_back(params[i]);
       biases.push_back(params[i + 1]);
     }
+    const int64_t k_pop = x.size(0);
+    const int64_t batch = x.size(1);
     const auto layers = layer_refs(k_pop, weights, biases);
-    int64_t hidden = 0;
-    for (std::size_t l = 0; l + 1 < layers.size(); ++l) hidden += layers[l].out;
-    torch::Tensor acts = torch::empty({k_pop * batch * hidden}, x.options());
+    torch::Tensor acts = torch::empty({k_pop * batch * hidden_total(layers)}, x.options());
     torch::Tensor q = torch::empty({k_pop, batch, layers.back().out}, x.options());
     std::vector<float> unused;
     forward_all(x.data_ptr<float>(), k_pop, batch, layers, q.data_ptr<float>(),
@@ -115,10 +251,13 @@ class FusedMlpFunction : public torch::autograd::Function<FusedMlpFunction> {
   }
 
   static variable_list backward(AutogradContext* ctx, variable_list grad_outputs) {
+    if (torch::GradMode::is_enabled()) {
+      throw std::runtime_error("fused_mlp: no double backward (create_graph) on the fast path");
+    }
     const variable_list saved = ctx->get_saved_variables();
     const torch::Tensor& x = saved[0];
     const torch::Tensor& acts = saved[1];
-    const auto originals = ctx->saved_data["params"].toTensorList();
+    auto originals = ctx->saved_data["params"].toTensorList();
     const std::size_t n_layers = (saved.size() - 2) / 2;
     std::vector<torch::Tensor> weights, biases;
     for (std::size_t l = 0; l < n_layers; ++l) {
@@ -128,71 +267,31 @@ class FusedMlpFunction : public torch::autograd::Function<FusedMlpFunction> {
     const int64_t k_pop = x.size(0);
     const int64_t batch = x.size(1);
     const auto layers = layer_refs(k_pop, weights, biases);
-    const bool need_x = ctx->needs_input_grad(0);
-
-    // Offsets of each hidden layer's activations in `acts` (see forward_all).
-    std::vector<int64_t> act_offset(n_layers, 0);
-    for (std::size_t l = 1; l < n_layers; ++l)
-      act_offset[l] = act_offset[l - 1] + k_pop * batch * layers[l - 1].out;
-    const float* a = acts.data_ptr<float>();
-
+    const torch::Tensor dq = grad_outputs[0].contiguous();
     variable_list grads(1 + 2 * n_layers);
-    torch::Tensor g = grad_outputs[0].contiguous();  // dL/d(layer output) [K, B, out]
-    for (std::size_t li = n_layers; li-- > 0;) {
-      const LayerRef& L = layers[li];
-      const float* input = li == 0 ? x.data_ptr<float>() : a + act_offset[li - 1];
-      const float* gp = g.data_ptr<float>();
-      // Bias: the gradient summed over the batch, by LibTorch's own reduction (autograd's
-      // sum_to for the broadcast bias), so the summation order is the reference's.
-      const torch::Tensor gb = g.sum(1, /*keepdim=*/true);
-      // Weight: input^T @ g per member.
-      torch::Tensor gw = torch::empty({k_pop, L.in, L.out}, g.options());
-      float* gwp = gw.data_ptr<float>();
-      for (int64_t k = 0; k < k_pop; ++k) {
-        kernels::matmul_at_b(batch, L.in, L.out, input + k * batch * L.in, gp + k * batch * L.out,
-                             gwp + k * L.in * L.out);
-      }
-      // The layer's input gradient: g @ W^T, through the previous ReLU.
-      torch::Tensor g_in;
-      if (li > 0 || need_x) {
-        g_in = torch::empty({k_pop, batch, L.in}, g.options());
-        float* gip = g_in.data_ptr<float>();
-        for (int64_t k = 0; k < k_pop; ++k) {
-          kernels::matmul_a_bt(batch, L.out, L.in, gp + k * batch * L.out,
-                               L.weight + k * L.weight_stride, gip + k * batch * L.in);
-        }
-        if (li > 0) kernels::relu_backward_inplace(gip, input, k_pop * batch * L.in);
-      }
-      deliver(originals.get(2 * li), gw, grads[1 + 2 * li]);
-      deliver(originals.get(2 * li + 1), gb, grads[2 + 2 * li]);
-      if (li == 0) {
-        if (need_x) grads[0] = g_in;
+    torch::Tensor dx;
+    if (ctx->needs_input_grad(0)) dx = torch::empty({k_pop, batch, layers[0].in}, x.options());
+    // Into each parameter's existing .grad() directly, or back to autograd as a tensor.
+    const auto deliver = [&](std::size_t index, const float* g) {
+      torch::Tensor param = originals.get(index);
+      if (!param.requires_grad()) return;
+      torch::Tensor& existing = param.mutable_grad();
+      if (addable(existing, param)) {
+        add_members(existing, g);
       } else {
-        g = g_in;
+        grads[1 + index] =
+            torch::from_blob(const_cast<float*>(g), param.sizes(), x.options()).clone();
       }
-    }
+    };
+    FusedMlpScratch scratch;
+    backward_all(x.data_ptr<float>(), acts.data_ptr<float>(), k_pop, batch, layers,
+                 dq.data_ptr<float>(), dx.defined() ? dx.data_ptr<float>() : nullptr, scratch,
+                 [&](std::size_t l, const float* w, const float* b) {
+                   deliver(2 * l, w);
+                   deliver(2 * l + 1, b);
+                 });
+    if (dx.defined()) grads[0] = dx;
     return grads;
-  }
-
- private:
-  // Adds `grad` into param.grad() in place if it exists (AccumulateGrad's arithmetic), else
-  // hands it to autograd through `out`.
-  static void deliver(const torch::Tensor& param, const torch::Tensor& grad, torch::Tensor& out) {
-    if (!param.requires_grad()) return;
-    torch::Tensor& existing = const_cast<torch::Tensor&>(param).mutable_grad();
-    if (!existing.defined() || existing.sizes() != grad.sizes() ||
-        existing.stride(existing.dim() - 1) != 1 ||
-        (existing.dim() == 3 && existing.size(1) > 1 && existing.stride(1) != existing.size(2))) {
-      out = grad;
-      return;
-    }
-    const int64_t members = grad.size(0);
-    const int64_t per_member = grad.numel() / members;
-    float* dst = existing.data_ptr<float>();
-    const float* src = grad.data_ptr<float>();
-    for (int64_t k = 0; k < members; ++k) {
-      kernels::add_inplace(dst + k * existing.stride(0), src + k * per_member, per_member);
-    }
   }
 };
 
@@ -200,9 +299,8 @@ class FusedMlpFunction : public torch::autograd::Function<FusedMlpFunction> {
 
 torch::Tensor fused_mlp(const torch::Tensor& x, const std::vector<torch::Tensor>& weights,
                         const std::vector<torch::Tensor>& biases) {
-  if (x.dim() != 3 || x.scalar_type() != torch::kFloat || !x.device().is_cpu()) {
-    throw std::invalid_argument("fused_mlp: x must be a float CPU tensor [K, B, F]");
-  }
+  if (weights.empty()) throw std::invalid_argument("fused_mlp: no layers");
+  check_input(x, weights[0].size(1));
   bool record = torch::GradMode::is_enabled() && x.requires_grad();
   for (std::size_t l = 0; l < weights.size() && !record; ++l) {
     record =
@@ -220,18 +318,114 @@ torch::Tensor fused_mlp(const torch::Tensor& x, const std::vector<torch::Tensor>
   const torch::Tensor xc = x.contiguous();
   const auto layers = layer_refs(x.size(0), weights, biases);
   torch::Tensor q = torch::empty({x.size(0), x.size(1), layers.back().out}, x.options());
-  std::vector<float> scratch;
+  std::vector<float> pingpong;
   forward_all(xc.data_ptr<float>(), x.size(0), x.size(1), layers, q.data_ptr<float>(), nullptr,
-              scratch);
+              pingpong);
   return q;
 }
 
 void fused_mlp_inference(const float* x, int64_t population, int64_t batch,
                          const std::vector<torch::Tensor>& weights,
                          const std::vector<torch::Tensor>& biases, float* q,
-                         std::vector<float>& scratch) {
+                         FusedMlpScratch& scratch) {
   const auto layers = layer_refs(population, weights, biases);
-  forward_all(x, population, batch, layers, q, nullptr, scratch);
+  forward_all(x, population, batch, layers, q, nullptr, scratch.acts);
+}
+
+void fused_mlp_max_q(const torch::Tensor& x, const std::vector<torch::Tensor>& weights,
+                     const std::vector<torch::Tensor>& biases, float* out,
+                     FusedMlpScratch& scratch) {
+  if (weights.empty()) throw std::invalid_argument("fused_mlp: no layers");
+  check_input(x, weights[0].size(1));
+  const torch::Tensor xc = x.contiguous();
+  const int64_t k_pop = x.size(0), batch = x.size(1);
+  const auto layers = layer_refs(k_pop, weights, biases);
+  const int64_t a = layers.back().out;
+  scratch.q.resize(static_cast<std::size_t>(k_pop * batch * a));
+  forward_all(xc.data_ptr<float>(), k_pop, batch, layers, scratch.q.data(), nullptr, scratch.acts);
+  for (int64_t r = 0; r < k_pop * batch; ++r) {
+    // amax's reduction: from -inf, acc = (isnan(acc) || acc > v) ? acc : v, in order.
+    float acc = -std::numeric_limits<float>::infinity();
+    for (int64_t j = 0; j < a; ++j) {
+      const float v = scratch.q[r * a + j];
+      acc = (std::isnan(acc) || acc > v) ? acc : v;
+    }
+    out[r] = acc;
+  }
+}
+
+int64_t fused_mlp_sum_vec_size() { return libtorch_sum_vec_size(); }
+
+void fused_mlp_regress(const torch::Tensor& x_in, const torch::Tensor& action_in,
+                       const torch::Tensor& target_in, const std::vector<torch::Tensor>& weights,
+                       const std::vector<torch::Tensor>& biases, double huber_delta, float* loss,
+                       float* mean_q, FusedMlpScratch& s) {
+  if (weights.empty()) throw std::invalid_argument("fused_mlp: no layers");
+  check_input(x_in, weights[0].size(1));
+  const int64_t k_pop = x_in.size(0), batch = x_in.size(1);
+  if (action_in.sizes() != torch::IntArrayRef({k_pop, batch}) ||
+      target_in.sizes() != torch::IntArrayRef({k_pop, batch}) ||
+      action_in.scalar_type() != torch::kInt64 || target_in.scalar_type() != torch::kFloat) {
+    throw std::invalid_argument("fused_mlp_regress: action [K, B] int64 and target [K, B] float");
+  }
+  const torch::Tensor x = x_in.contiguous();
+  const torch::Tensor action = action_in.contiguous();
+  const torch::Tensor target = target_in.contiguous();
+  const auto layers = layer_refs(k_pop, weights, biases);
+  const int64_t a_count = layers.back().out;
+  const int64_t rows = k_pop * batch;
+  s.acts.resize(static_cast<std::size_t>(rows * hidden_total(layers)));
+  s.q.resize(static_cast<std::size_t>(rows * a_count));
+  s.dq.assign(static_cast<std::size_t>(rows * a_count), 0.0F);
+  s.rows.resize(static_cast<std::size_t>(2 * rows));
+  std::vector<float> unused;
+  forward_all(x.data_ptr<float>(), k_pop, batch, layers, s.q.data(), s.acts.data(), unused);
+
+  // Q(s, a), the per-sample loss and dL/dQ(s, a), as autograd differentiates
+  //   (q_sa - y).square().mean(1).sum()   or   huber_loss(q_sa, y, None, delta).mean(1).sum():
+  // mean's backward gives 1 / B (a float division), square's 2 d times that, Huber's the
+  // clipped d times it (norm 1), and gather's backward adds it into zeros.
+  const int64_t* act = action.data_ptr<int64_t>();
+  const float* y = target.data_ptr<float>();
+  float* per_sample = s.rows.data();
+  float* q_sa = s.rows.data() + rows;
+  const float go = 1.0F / static_cast<float>(batch);
+  const auto delta = static_cast<float>(huber_delta);
+  for (int64_t r = 0; r < rows; ++r) {
+    const int64_t a = act[r];
+    if (a < 0 || a >= a_count) {
+      throw std::out_of_range(
+          fmt::format("fused_mlp_regress: action {} out of range [0, {})", a, a_count));
+    }
+    const float q = s.q[r * a_count + a];
+    const float d = q - y[r];
+    float l = 0.0F, g = 0.0F;
+    if (huber_delta <= 0) {
+      l = d * d;
+      g = go * (2.0F * d);
+    } else {
+      const float z = std::abs(d);
+      l = z < delta ? 0.5F * z * z : delta * (z - 0.5F * delta);
+      g = d <= -delta ? -1.0F * go * delta : d >= delta ? 1.0F * go * delta : 1.0F * d * go;
+    }
+    per_sample[r] = l;
+    q_sa[r] = q;
+    s.dq[r * a_count + a] = 0.0F + g;
+  }
+  // The means by LibTorch itself, on tensors of the reference's shapes ([K, B] -> [K]).
+  const auto options = torch::TensorOptions().dtype(torch::kFloat);
+  const auto loss_k = torch::from_blob(per_sample, {k_pop, batch}, options).mean(1);
+  const auto q_k = torch::from_blob(q_sa, {k_pop, batch}, options).mean(1);
+  std::copy_n(loss_k.data_ptr<float>(), k_pop, loss);
+  std::copy_n(q_k.data_ptr<float>(), k_pop, mean_q);
+
+  backward_all(x.data_ptr<float>(), s.acts.data(), k_pop, batch, layers, s.dq.data(), nullptr, s,
+               [&](std::size_t l, const float* w, const float* b) {
+                 torch::Tensor weight = weights[l];
+                 torch::Tensor bias = biases[l];
+                 if (weight.requires_grad()) accumulate(weight, w);
+                 if (bias.requires_grad()) accumulate(bias, b);
+               });
 }
 
 }  // namespace chdqn

@@ -2,6 +2,7 @@
 
 #include <dlfcn.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <stdexcept>
@@ -106,6 +107,47 @@ void add_inplace(float* dst, const float* src, int64_t size) {
 
 namespace {
 
+// utils::CeilLog2 of ATen/native/cpu/utils.h.
+int64_t ceil_log2(int64_t x) {
+  if (x <= 2) return 1;
+  return 64 - __builtin_clzll(static_cast<uint64_t>(x) - 1);
+}
+
+// multi_row_sum's arithmetic for one lane: `size` values p[0], p[stride], .., summed in chunks
+// of level_step whose sums cascade through four accumulator levels.
+float cascade_sum(const float* p, int64_t stride, int64_t size) {
+  constexpr int64_t kLevels = 4;
+  const int64_t level_power = std::max(int64_t{4}, ceil_log2(size) / kLevels);
+  const int64_t level_step = int64_t{1} << level_power;
+  const int64_t level_mask = level_step - 1;
+  float acc[kLevels] = {0.0F, 0.0F, 0.0F, 0.0F};
+  int64_t i = 0;
+  while (i + level_step <= size) {
+    for (int64_t j = 0; j < level_step; ++j, ++i) acc[0] += p[i * stride];
+    for (int64_t j = 1; j < kLevels; ++j) {
+      acc[j] += acc[j - 1];
+      acc[j - 1] = 0.0F;
+      if ((i & (level_mask << (j * level_power))) != 0) break;
+    }
+  }
+  for (; i < size; ++i) acc[0] += p[i * stride];
+  for (int64_t j = 1; j < kLevels; ++j) acc[0] += acc[j];
+  return acc[0];
+}
+
+// row_sum's arithmetic for one lane: four interleaved partial sums (each a cascade), the rest
+// added to the first, then the partials added in order.
+float interleaved_sum(const float* p, int64_t stride, int64_t size) {
+  constexpr int64_t kIlp = 4;
+  const int64_t size_ilp = size / kIlp;
+  float partial[kIlp];
+  for (int64_t k = 0; k < kIlp; ++k)
+    partial[k] = cascade_sum(p + k * stride, kIlp * stride, size_ilp);
+  for (int64_t i = size_ilp * kIlp; i < size; ++i) partial[0] += p[i * stride];
+  for (int64_t k = 1; k < kIlp; ++k) partial[0] += partial[k];
+  return partial[0];
+}
+
 using CosFn = float (*)(float);
 
 float std_cos(float x) { return std::cos(x); }
@@ -126,6 +168,24 @@ CosFn libtorch_cos() {
 }
 
 }  // namespace
+
+void sum_rows(const float* g, int64_t rows, int64_t cols, int64_t vec_size, float* out) {
+  // cascade_sum's loop over the columns (the output is zero-filled, then += each sum).
+  int64_t j = 0;
+  if (cols >= vec_size) {  // vectorized_outer_sum
+    for (; j + 4 * vec_size <= cols; j += 4 * vec_size) {
+      for (int64_t c = j; c < j + 4 * vec_size; ++c) out[c] = 0.0F + cascade_sum(g + c, cols, rows);
+    }
+    for (; j + vec_size <= cols; j += vec_size) {
+      for (int64_t c = j; c < j + vec_size; ++c) out[c] = 0.0F + interleaved_sum(g + c, cols, rows);
+    }
+  } else {  // scalar_outer_sum
+    for (; j + 3 < cols; j += 4) {
+      for (int64_t c = j; c < j + 4; ++c) out[c] = 0.0F + cascade_sum(g + c, cols, rows);
+    }
+  }
+  for (; j < cols; ++j) out[j] = 0.0F + interleaved_sum(g + j, cols, rows);
+}
 
 float cos(float x) {
   static const CosFn fn = libtorch_cos();

@@ -34,6 +34,14 @@ void relu_inplace(float* x, int64_t size);
 void relu_backward_inplace(float* g, const float* y, int64_t size);
 // dst += src, element by element (what AccumulateGrad's `grad += new_grad` does).
 void add_inplace(float* dst, const float* src, int64_t size);
+// out[j] = sum over i of g[i * cols + j] (i < rows, j < cols), summed in the order LibTorch
+// 1.13's CPU sum kernel (SumKernel.cpp, cascade_sum) uses for a row-major [rows, cols] block
+// reduced over its rows - the bias gradient of a batched linear layer - when its vectorised
+// kernels hold `vec_size` floats (8: AVX2 / default, 16: AVX-512): a column is summed either in
+// 16-row chunks whose partial sums cascade (multi_row_sum), or as four interleaved partial sums
+// (row_sum), depending on where it falls among the vector blocks. cols >= 2; one thread (a
+// parallel reduction may split differently).
+void sum_rows(const float* g, int64_t rows, int64_t cols, int64_t vec_size, float* out);
 // cos(x) as LibTorch's CPU kernel computes it: SLEEF's cosf (1.0-ulp variant) on CPUs where
 // LibTorch runs its AVX2 / AVX-512 kernels (the scalar FMA build of the same algorithm gives the
 // same bits as the vector ones), std::cos where it runs its default kernels (no AVX2 + FMA, or

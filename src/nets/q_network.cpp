@@ -174,7 +174,7 @@ void QNetworkImpl::greedy_actions(const float* phi, int64_t* actions, float* q) 
   float* qv = q != nullptr ? q : q_scratch_.data();
   std::vector<torch::Tensor> weights, biases;
   layer_parameters(weights, biases);
-  fused_mlp_inference(phi, k_pop, 1, weights, biases, qv, act_scratch_);
+  fused_mlp_inference(phi, k_pop, 1, weights, biases, qv, mlp_scratch_);
   for (int64_t k = 0; k < k_pop; ++k) {
     const float* row = qv + k * a;
     actions[k] = std::max_element(row, row + a) - row;
@@ -189,6 +189,40 @@ int64_t count_parameters(const torch::nn::Module& module) {
   int64_t n = 0;
   for (const auto& p : module.parameters()) n += p.numel();
   return n;
+}
+
+void QNetworkImpl::regress(const torch::Tensor& phi, const torch::Tensor& action,
+                           const torch::Tensor& target, const RegressionLoss& loss_kind,
+                           float* loss, float* mean_q) {
+  const int64_t k_pop = options.population();
+  if (options.implementation() == NetworkImplementation::kFast) {
+    std::vector<torch::Tensor> weights, biases;
+    layer_parameters(weights, biases);
+    fused_mlp_regress(phi, action, target, weights, biases,
+                      loss_kind.huber ? loss_kind.huber_delta : 0.0, loss, mean_q, mlp_scratch_);
+    return;
+  }
+  const torch::Tensor q_sa = head(phi).gather(2, action.unsqueeze(2)).squeeze(2);
+  const torch::Tensor per_member =
+      loss_kind.huber
+          ? torch::huber_loss(q_sa, target, at::Reduction::None, loss_kind.huber_delta).mean(1)
+          : (q_sa - target).square().mean(1);
+  per_member.sum().backward();
+  const torch::Tensor q_mean = q_sa.detach().mean(1);
+  std::copy_n(per_member.detach().data_ptr<float>(), k_pop, loss);
+  std::copy_n(q_mean.data_ptr<float>(), k_pop, mean_q);
+}
+
+void QNetworkImpl::max_q(const torch::Tensor& phi, float* out) {
+  if (options.implementation() == NetworkImplementation::kFast) {
+    std::vector<torch::Tensor> weights, biases;
+    layer_parameters(weights, biases);
+    fused_mlp_max_q(phi, weights, biases, out, mlp_scratch_);
+    return;
+  }
+  torch::InferenceMode guard;
+  const torch::Tensor m = head(phi).amax(2).contiguous();
+  std::copy_n(m.data_ptr<float>(), m.numel(), out);
 }
 
 }  // namespace chdqn

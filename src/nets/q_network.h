@@ -40,6 +40,7 @@
 #include "nets/batched_linear.h"
 #include "nets/feature_map.h"
 #include "nets/features.h"
+#include "nets/fused_mlp.h"
 #include "nets/implementation.h"
 
 namespace chdqn {
@@ -57,6 +58,12 @@ struct QNetworkOptions {
   TORCH_ARG(bool, normalize_input) = false;  // basis none only: feed the normalised state
   TORCH_ARG(int64_t, population) = 1;        // K
   TORCH_ARG(NetworkImplementation, implementation) = NetworkImplementation::kReference;
+};
+
+// The loss a regression step fits Q(s, a) to its targets with.
+struct RegressionLoss {
+  bool huber = false;        // false: squared error (y - Q)^2; true: Huber with threshold delta
+  double huber_delta = 1.0;  // > 0
 };
 
 // What one call of `features_with_stats` returns.
@@ -88,6 +95,18 @@ class QNetworkImpl : public torch::nn::Cloneable<QNetworkImpl> {
   // as head() (bit-identical: the same BLAS calls).
   void greedy_actions(const float* phi, int64_t* actions, float* q = nullptr);
 
+  // The network work of one DQN gradient step, both implementations (the reference through
+  // autograd, the fast one in one call without it): for every member k,
+  //   loss[k] = mean over b of l(Q_k(phi[k, b])[action[k, b]] - target[k, b])
+  // and the gradient of sum_k loss[k] added into the parameters' .grad() (zero them first),
+  // exactly what head(phi).gather(2, action.unsqueeze(2)).squeeze(2) -> (q_sa - y).square()
+  // (or huber_loss(.., None, delta)) -> .mean(1) -> .sum().backward() computes; mean_q[k]
+  // receives mean over b of Q(s, a). phi [K, B, F], action [K, B] int64, target [K, B] float.
+  void regress(const torch::Tensor& phi, const torch::Tensor& action, const torch::Tensor& target,
+               const RegressionLoss& loss_kind, float* loss, float* mean_q);
+  // out[k * B + b] = max over a of Q_k(phi[k, b])[a], no autograd: head(phi).amax(2).
+  void max_q(const torch::Tensor& phi, float* out);
+
   int64_t feature_dim() const { return feature_dim_; }
   bool uses_normalizer() const { return !normalizer_.is_empty(); }
   // Trainable parameters of one member (sum of numel / K).
@@ -108,7 +127,8 @@ class QNetworkImpl : public torch::nn::Cloneable<QNetworkImpl> {
   CoupledFourierLayer coupled_fourier_{nullptr};
   std::vector<BatchedLinear> layers_;
   FeatureMap feature_map_;
-  std::vector<float> q_scratch_, act_scratch_;  // greedy_actions' buffers
+  std::vector<float> q_scratch_;  // greedy_actions' Q-values
+  FusedMlpScratch mlp_scratch_;   // the fast path's activations and gradients
   int64_t feature_dim_ = 0;
 };
 TORCH_MODULE(QNetwork);
