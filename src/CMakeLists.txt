@@ -42,7 +42,8 @@ add_library(chdqn_core STATIC
   dqn/run_files.cpp
   dqn/progress.cpp
   dqn/train.cpp
-  dqn/bench.cpp)
+  dqn/bench.cpp
+  dqn/bench_network.cpp)
 target_include_directories(chdqn_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(chdqn_core
   PUBLIC chdqn_envs chdqn_version torch fmt::fmt spdlog::spdlog

@@ -1,5 +1,5 @@
-// chdqn bench [--envs] [--updates] [--e2e] [--population] [--levers] [--json FILE] [--quick]
-//   (no selector: all four)
+// chdqn bench [--envs] [--updates] [--e2e] [--population] [--levers] [--network] [--json FILE]
+//             [--quick]   (no selector: all of them)
 //
 // Prints the runtime (BLAS library actually loaded, threads), then one line per measurement:
 //   env_steps_per_s  ENV  -      K=1   VALUE     env steps/s, random actions, one core
@@ -7,6 +7,10 @@
 //   train_sps        ENV  MODEL  K=1   VALUE     end-to-end training env steps/s
 //   agent_updates_per_s ENV MODEL K=k  VALUE     population: member updates per second
 //   adam_us / features_us ENV VARIANT K=1 VALUE   one optimisation lever, with and without
+//   head_fwd_bwd_us / update_us / act_us / features_us / greedy_us / targets_us / ...
+//                    ENV MODEL/VARIANT K=k VALUE  --network: the network's reference vs fast
+//                                                 implementation, lever by lever (CPU time)
+//   train_sps / loop_sps ENV MODEL/VARIANT K=1 VALUE   --network-e2e: the same end to end
 // docs/performance.md records the numbers with the machine they were measured on.
 #include <fstream>
 
@@ -23,10 +27,12 @@ Command add_bench_command(CLI::App& app) {
   auto* cmd =
       app.add_subcommand("bench", "Speed: env steps/s, us per update, training SPS, populations");
   struct Args {
-    bool envs = false, updates = false, e2e = false, population = false, levers = false;
+    bool envs = false, updates = false, e2e = false, population = false, levers = false,
+         network = false, network_e2e = false;
     std::string json;
     bool quick = false;
     int threads = 1;
+    int network_repeats = 0;  // 0: BenchOptions' default (1 with --quick)
   };
   auto a = std::make_shared<Args>();
   cmd->add_flag("--envs", a->envs, "env steps/s per env (random actions)");
@@ -35,24 +41,36 @@ Command add_bench_command(CLI::App& app) {
   cmd->add_flag("--population", a->population, "agent-updates/s for population sizes 1..32");
   cmd->add_flag("--levers", a->levers,
                 "Adam per tensor vs flat; features per minibatch vs per step");
+  cmd->add_flag("--network", a->network,
+                "the network's implementations, reference vs fast (paired): head, update, "
+                "acting step and their pieces (CPU time)");
+  cmd->add_flag("--network-e2e", a->network_e2e,
+                "training SPS with the network's reference vs fast implementation (interleaved)");
+  cmd->add_option("--network-repeats", a->network_repeats,
+                  "interleaved end-to-end runs per variant for --network-e2e (default 3)");
   cmd->add_option("--json", a->json, "also write the results as JSON to this file");
   cmd->add_flag("--quick", a->quick, "fewer repetitions (a smoke test, noisy numbers)");
   cmd->add_option("--threads", a->threads, "LibTorch / OpenBLAS threads (default 1)");
   return {cmd, [a]() {
             BenchOptions o;
-            if (a->envs || a->updates || a->e2e || a->population || a->levers) {
+            if (a->envs || a->updates || a->e2e || a->population || a->levers || a->network ||
+                a->network_e2e) {
               o.envs = a->envs;
               o.updates = a->updates;
               o.end_to_end = a->e2e;
               o.population = a->population;
               o.levers = a->levers;
+              o.network = a->network;
+              o.network_e2e = a->network_e2e;
             }
             if (a->quick) {
               o.env_steps = 200000;
               o.update_reps = 100;
               o.e2e_steps = 3000;
               o.populations = {1, 8};
+              o.network_repeats = 1;
             }
+            if (a->network_repeats > 0) o.network_repeats = a->network_repeats;
             set_compute_threads(a->threads);
             const RuntimeInfo rt = runtime_info();
             fmt::print(

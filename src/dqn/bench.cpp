@@ -14,6 +14,30 @@
 #include "envs/registry.h"
 
 namespace chdqn {
+
+RunConfig bench_config(const std::string& env, const std::string& model,
+                       const std::filesystem::path& dir) {
+  RunConfig c = default_run_config(env);
+  c.out_dir = dir.string();
+  c.run_name = "{env}/{model}/seed{seed}";
+  set_paper_model(c.network, model);
+  c.evaluation = {.every_episodes = 0, .episodes = 0};
+  c.checkpoint.every_episodes = 0;
+  c.dqn.learning_rate = 2.5e-4;
+  c.exploration.decay_steps = 10000;
+  return c;
+}
+
+std::vector<MemberSpec> members_of(const RunConfig& c, int population) {
+  std::vector<MemberSpec> out;
+  for (int k = 0; k < population; ++k) {
+    RunConfig m = c;
+    m.seed = static_cast<uint64_t>(k);
+    out.push_back(MemberSpec{.config = m, .resolved_yaml = "", .fingerprint = ""});
+  }
+  return out;
+}
+
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -38,29 +62,6 @@ double env_steps_per_s(int64_t steps) {
   const double s = seconds_since(t0);
   if (checksum == 12345.678) fmt::print("");  // keep the loop
   return static_cast<double>(steps) / s;
-}
-
-RunConfig bench_config(const std::string& env, const std::string& model,
-                       const std::filesystem::path& dir) {
-  RunConfig c = default_run_config(env);
-  c.out_dir = dir.string();
-  c.run_name = "{env}/{model}/seed{seed}";
-  set_paper_model(c.network, model);
-  c.evaluation = {.every_episodes = 0, .episodes = 0};
-  c.checkpoint.every_episodes = 0;
-  c.dqn.learning_rate = 2.5e-4;
-  c.exploration.decay_steps = 10000;
-  return c;
-}
-
-std::vector<MemberSpec> members_of(const RunConfig& c, int population) {
-  std::vector<MemberSpec> out;
-  for (int k = 0; k < population; ++k) {
-    RunConfig m = c;
-    m.seed = static_cast<uint64_t>(k);
-    out.push_back(MemberSpec{.config = m, .resolved_yaml = "", .fingerprint = ""});
-  }
-  return out;
 }
 
 // Microseconds per population gradient step (sample + target forward + forward + backward +
@@ -173,6 +174,7 @@ void run_benchmarks(const BenchOptions& o, const std::function<void(const BenchR
     adam_levers(report, o.update_reps * 5);
     feature_levers(report, o.update_reps * 5);
   }
+  if (o.network || o.network_e2e) network_benchmarks(o, dir, report);
   std::filesystem::remove_all(dir);
 }
 

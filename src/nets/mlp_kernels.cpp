@@ -113,39 +113,71 @@ int64_t ceil_log2(int64_t x) {
   return 64 - __builtin_clzll(static_cast<uint64_t>(x) - 1);
 }
 
-// multi_row_sum's arithmetic for one lane: `size` values p[0], p[stride], .., summed in chunks
-// of level_step whose sums cascade through four accumulator levels.
-float cascade_sum(const float* p, int64_t stride, int64_t size) {
+// multi_row_sum's arithmetic, for `width` lanes side by side (lane c reads p[i * row_stride + c],
+// i < size): chunks of level_step rows whose sums cascade through four accumulator levels. The
+// lanes are independent, so the loops over them vectorise without changing any lane's sums.
+constexpr int64_t kMaxLanes = 64;
+void cascade_lanes(const float* p, int64_t row_stride, int64_t size, int64_t width, float* out) {
   constexpr int64_t kLevels = 4;
   const int64_t level_power = std::max(int64_t{4}, ceil_log2(size) / kLevels);
   const int64_t level_step = int64_t{1} << level_power;
   const int64_t level_mask = level_step - 1;
-  float acc[kLevels] = {0.0F, 0.0F, 0.0F, 0.0F};
+  float acc[kLevels][kMaxLanes] = {};
   int64_t i = 0;
   while (i + level_step <= size) {
-    for (int64_t j = 0; j < level_step; ++j, ++i) acc[0] += p[i * stride];
+    for (int64_t j = 0; j < level_step; ++j, ++i) {
+      const float* row = p + i * row_stride;
+      for (int64_t c = 0; c < width; ++c) acc[0][c] += row[c];
+    }
     for (int64_t j = 1; j < kLevels; ++j) {
-      acc[j] += acc[j - 1];
-      acc[j - 1] = 0.0F;
+      for (int64_t c = 0; c < width; ++c) {
+        acc[j][c] += acc[j - 1][c];
+        acc[j - 1][c] = 0.0F;
+      }
       if ((i & (level_mask << (j * level_power))) != 0) break;
     }
   }
-  for (; i < size; ++i) acc[0] += p[i * stride];
-  for (int64_t j = 1; j < kLevels; ++j) acc[0] += acc[j];
-  return acc[0];
+  for (; i < size; ++i) {
+    const float* row = p + i * row_stride;
+    for (int64_t c = 0; c < width; ++c) acc[0][c] += row[c];
+  }
+  for (int64_t j = 1; j < kLevels; ++j) {
+    for (int64_t c = 0; c < width; ++c) acc[0][c] += acc[j][c];
+  }
+  for (int64_t c = 0; c < width; ++c) out[c] = acc[0][c];
 }
 
-// row_sum's arithmetic for one lane: four interleaved partial sums (each a cascade), the rest
-// added to the first, then the partials added in order.
-float interleaved_sum(const float* p, int64_t stride, int64_t size) {
+// row_sum's arithmetic for `width` lanes: four interleaved partial sums over the rows (each a
+// cascade), the leftover rows added to the first, then the partials added in order.
+void interleaved_lanes(const float* p, int64_t row_stride, int64_t size, int64_t width,
+                       float* out) {
   constexpr int64_t kIlp = 4;
   const int64_t size_ilp = size / kIlp;
-  float partial[kIlp];
-  for (int64_t k = 0; k < kIlp; ++k)
-    partial[k] = cascade_sum(p + k * stride, kIlp * stride, size_ilp);
-  for (int64_t i = size_ilp * kIlp; i < size; ++i) partial[0] += p[i * stride];
-  for (int64_t k = 1; k < kIlp; ++k) partial[0] += partial[k];
-  return partial[0];
+  float partial[kIlp][kMaxLanes];
+  for (int64_t k = 0; k < kIlp; ++k) {
+    cascade_lanes(p + k * row_stride, kIlp * row_stride, size_ilp, width, partial[k]);
+  }
+  for (int64_t i = size_ilp * kIlp; i < size; ++i) {
+    const float* row = p + i * row_stride;
+    for (int64_t c = 0; c < width; ++c) partial[0][c] += row[c];
+  }
+  for (int64_t k = 1; k < kIlp; ++k) {
+    for (int64_t c = 0; c < width; ++c) partial[0][c] += partial[k][c];
+  }
+  for (int64_t c = 0; c < width; ++c) out[c] = partial[0][c];
+}
+
+// Columns [c0, c1) of g [rows, cols] summed over the rows with `sum`, kMaxLanes at a time; the
+// output is zero-filled and the sums added to it, as cascade_sum's CastStoreAccumulate does.
+template <class LaneSum>
+void sum_columns(const float* g, int64_t rows, int64_t cols, int64_t c0, int64_t c1, float* out,
+                 LaneSum sum) {
+  float lanes[kMaxLanes];
+  for (int64_t c = c0; c < c1; c += kMaxLanes) {
+    const int64_t width = std::min(kMaxLanes, c1 - c);
+    sum(g + c, cols, rows, width, lanes);
+    for (int64_t l = 0; l < width; ++l) out[c + l] = 0.0F + lanes[l];
+  }
 }
 
 using CosFn = float (*)(float);
@@ -170,21 +202,20 @@ CosFn libtorch_cos() {
 }  // namespace
 
 void sum_rows(const float* g, int64_t rows, int64_t cols, int64_t vec_size, float* out) {
-  // cascade_sum's loop over the columns (the output is zero-filled, then += each sum).
+  // cascade_sum's loop over the columns: which columns get multi_row_sum's cascade and which
+  // row_sum's interleaved partial sums.
   int64_t j = 0;
   if (cols >= vec_size) {  // vectorized_outer_sum
-    for (; j + 4 * vec_size <= cols; j += 4 * vec_size) {
-      for (int64_t c = j; c < j + 4 * vec_size; ++c) out[c] = 0.0F + cascade_sum(g + c, cols, rows);
-    }
-    for (; j + vec_size <= cols; j += vec_size) {
-      for (int64_t c = j; c < j + vec_size; ++c) out[c] = 0.0F + interleaved_sum(g + c, cols, rows);
-    }
+    const int64_t cascade_end = cols / (4 * vec_size) * (4 * vec_size);
+    const int64_t vector_end = cols / vec_size * vec_size;
+    sum_columns(g, rows, cols, 0, cascade_end, out, cascade_lanes);
+    sum_columns(g, rows, cols, cascade_end, vector_end, out, interleaved_lanes);
+    j = vector_end;
   } else {  // scalar_outer_sum
-    for (; j + 3 < cols; j += 4) {
-      for (int64_t c = j; c < j + 4; ++c) out[c] = 0.0F + cascade_sum(g + c, cols, rows);
-    }
+    j = cols / 4 * 4;
+    sum_columns(g, rows, cols, 0, j, out, cascade_lanes);
   }
-  for (; j < cols; ++j) out[j] = 0.0F + interleaved_sum(g + j, cols, rows);
+  sum_columns(g, rows, cols, j, cols, out, interleaved_lanes);
 }
 
 float cos(float x) {
