@@ -33,6 +33,7 @@ Command add_bench_command(CLI::App& app) {
     bool quick = false;
     int threads = 1;
     int network_repeats = 0;  // 0: BenchOptions' default (1 with --quick)
+    int64_t e2e_steps = 0;    // 0: BenchOptions' default (3,000 with --quick)
   };
   auto a = std::make_shared<Args>();
   cmd->add_flag("--envs", a->envs, "env steps/s per env (random actions)");
@@ -48,6 +49,8 @@ Command add_bench_command(CLI::App& app) {
                 "training SPS with the network's reference vs fast implementation (interleaved)");
   cmd->add_option("--network-repeats", a->network_repeats,
                   "interleaved end-to-end runs per variant for --network-e2e (default 3)");
+  cmd->add_option("--e2e-steps", a->e2e_steps,
+                  "env steps of each end-to-end run (--e2e, --network-e2e; default 20000)");
   cmd->add_option("--json", a->json, "also write the results as JSON to this file");
   cmd->add_flag("--quick", a->quick, "fewer repetitions (a smoke test, noisy numbers)");
   cmd->add_option("--threads", a->threads, "LibTorch / OpenBLAS threads (default 1)");
@@ -71,6 +74,7 @@ Command add_bench_command(CLI::App& app) {
               o.network_repeats = 1;
             }
             if (a->network_repeats > 0) o.network_repeats = a->network_repeats;
+            if (a->e2e_steps > 0) o.e2e_steps = a->e2e_steps;
             set_compute_threads(a->threads);
             const RuntimeInfo rt = runtime_info();
             fmt::print(
