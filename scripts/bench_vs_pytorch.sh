@@ -14,12 +14,13 @@
 #   PAIRS mlp 2.70 2.81 3.02       chdqn / Python within each interleaved pair
 # (and the same for cheb4). SPS = env steps per second of the training loop (acting, env step,
 # replay, training), excluding process start-up, as both programs measure it.
-# --fast-path also runs `chdqn bench --network-e2e` once per repeat and reports, per model,
+# --fast-path also runs `chdqn bench --network-e2e` after each pair and reports, per model,
 #   SPS chdqn-fast-trainer <model> <sps>   Trainer::run with its networks on the fast
 #                                          implementation (the trainer's code unchanged)
 #   SPS chdqn-fast-loop <model> <sps>      the training loop with every per-step network call
 #                                          on the fast path (features_into, greedy_actions,
-#                                          max_q, regress); RATIO_FAST_LOOP <model> against Python
+#                                          max_q, regress); RATIO_FAST_LOOP <model> against
+#                                          Python (medians), PAIRS_FAST_LOOP within each repeat
 # If ../shared/bench/pytorch_dqn_reference.py exists (or --cross-check names a file), that
 # older reference runs too, as a cross-check: "SPS shared <model> <sps>" (not in RATIO).
 #
@@ -72,7 +73,7 @@ trap 'rm -rf "$tmp"' EXIT
 median() { sort -g | awk '{a[NR] = $1} END {print (NR % 2) ? a[(NR + 1) / 2] : (a[NR / 2] + a[NR / 2 + 1]) / 2}'; }
 python_sps() { /usr/bin/python3 "$@" | awk '/^SPS:/ {print $2}'; }
 
-declare -A py cx sh pairs fast_trainer fast_loop
+declare -A py cx sh pairs fast_trainer fast_loop fast_pairs
 for r in $(seq "$repeats"); do
   for model in $models; do
     py_args=(--total-timesteps "$steps" --threads 1)
@@ -95,15 +96,16 @@ for r in $(seq "$repeats"); do
     cx[$model]+="$c "
     pairs[$model]+="$(awk -v c="$c" -v p="$p" 'BEGIN {printf "%.2f", c / p}') "
     if [ -n "$cross_check" ]; then sh[$model]+="$(python_sps "$cross_check" "${py_args[@]}") "; fi
+    if [ "$fast_path" = 1 ]; then
+      build/chdqn bench --network-e2e --models "$model" --network-repeats 1 --e2e-steps "$steps" \
+        > "$tmp/bench.txt"
+      ft=$(awk -v m="$model/fast" '$1 == "train_sps" && $3 == m {print $5}' "$tmp/bench.txt")
+      fl=$(awk -v m="$model/fast_pointer_calls" '$1 == "loop_sps" && $3 == m {print $5}' "$tmp/bench.txt")
+      fast_trainer[$model]+="$ft "
+      fast_loop[$model]+="$fl "
+      fast_pairs[$model]+="$(awk -v c="$fl" -v p="$p" 'BEGIN {printf "%.2f", c / p}') "
+    fi
   done
-  if [ "$fast_path" = 1 ]; then
-    # Runs mlp and cheb4 (the fast-path benchmark's two CartPole models).
-    build/chdqn bench --network-e2e --network-repeats 1 --e2e-steps "$steps" > "$tmp/bench$r.txt"
-    for model in $models; do
-      fast_trainer[$model]+="$(awk -v m="$model/fast" '$1 == "train_sps" && $3 == m {print $5}' "$tmp/bench$r.txt") "
-      fast_loop[$model]+="$(awk -v m="$model/fast_pointer_calls" '$1 == "loop_sps" && $3 == m {print $5}' "$tmp/bench$r.txt") "
-    done
-  fi
 done
 
 for model in $models; do
@@ -119,6 +121,7 @@ for model in $models; do
     printf 'SPS chdqn-fast-trainer %s %.1f\n' "$model" "$ft"
     printf 'SPS chdqn-fast-loop %s %.1f\n' "$model" "$fl"
     awk -v c="$fl" -v p="$p" -v m="$model" 'BEGIN {printf "RATIO_FAST_LOOP %s %.2f\n", m, c / p}'
+    echo "PAIRS_FAST_LOOP $model ${fast_pairs[$model]% }"
   fi
   if [ -n "${sh[$model]:-}" ]; then
     printf 'SPS shared %s %.1f\n' "$model" "$(printf '%s\n' ${sh[$model]} | median)"

@@ -600,9 +600,12 @@ TEST_CASE("fast implementation: the same Q-values and gradients as the reference
     // Acting: one state per member.
     const auto one = obs.slice(1, 0, 1).contiguous();  // [K, 1, 4]
     const auto phi_one = ref->features(one).contiguous();
-    std::vector<float> q(population * 2);
-    std::vector<int64_t> actions(population);
+    std::vector<float> q(population * 2), q_ref_calls(population * 2);
+    std::vector<int64_t> actions(population), actions_ref(population);
     fast->greedy_actions(phi_one.data_ptr<float>(), actions.data(), q.data());
+    ref->greedy_actions(phi_one.data_ptr<float>(), actions_ref.data(), q_ref_calls.data());
+    CHECK(q == q_ref_calls);
+    CHECK(actions == actions_ref);
     torch::Tensor q_expected;
     {
       torch::InferenceMode guard;
@@ -616,6 +619,11 @@ TEST_CASE("fast implementation: the same Q-values and gradients as the reference
     std::vector<float> phi_into(population * ref->feature_dim());
     std::vector<int64_t> clamped(population);
     fast->features_into(one.data_ptr<float>(), phi_into.data(), clamped.data());
+    std::vector<float> phi_ref_calls(population * ref->feature_dim());
+    std::vector<int64_t> clamped_ref(population);
+    ref->features_into(one.data_ptr<float>(), phi_ref_calls.data(), clamped_ref.data());
+    CHECK(phi_into == phi_ref_calls);
+    CHECK(clamped == clamped_ref);
     const auto fb = ref->features_with_stats(one);
     CHECK(same(torch::tensor(clamped), fb.clamped.reshape({population})));
     CHECK(same(torch::tensor(phi_into).reshape(fb.features.sizes()), fb.features));

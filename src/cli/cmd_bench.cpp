@@ -34,6 +34,7 @@ Command add_bench_command(CLI::App& app) {
     int threads = 1;
     int network_repeats = 0;  // 0: BenchOptions' default (1 with --quick)
     int64_t e2e_steps = 0;    // 0: BenchOptions' default (3,000 with --quick)
+    std::vector<std::string> models;
   };
   auto a = std::make_shared<Args>();
   cmd->add_flag("--envs", a->envs, "env steps/s per env (random actions)");
@@ -51,6 +52,8 @@ Command add_bench_command(CLI::App& app) {
                   "interleaved end-to-end runs per variant for --network-e2e (default 3)");
   cmd->add_option("--e2e-steps", a->e2e_steps,
                   "env steps of each end-to-end run (--e2e, --network-e2e; default 20000)");
+  cmd->add_option("--models", a->models,
+                  "CartPole models of --network / --network-e2e (default: mlp cheb4)");
   cmd->add_option("--json", a->json, "also write the results as JSON to this file");
   cmd->add_flag("--quick", a->quick, "fewer repetitions (a smoke test, noisy numbers)");
   cmd->add_option("--threads", a->threads, "LibTorch / OpenBLAS threads (default 1)");
@@ -75,6 +78,7 @@ Command add_bench_command(CLI::App& app) {
             }
             if (a->network_repeats > 0) o.network_repeats = a->network_repeats;
             if (a->e2e_steps > 0) o.e2e_steps = a->e2e_steps;
+            if (!a->models.empty()) o.network_models = a->models;
             set_compute_threads(a->threads);
             const RuntimeInfo rt = runtime_info();
             fmt::print(

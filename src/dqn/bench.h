@@ -24,6 +24,7 @@ struct BenchOptions {
                             //   head forward + backward, update, acting step and their pieces
   bool network_e2e = true;  // the same end to end: Trainer::run and the fast-path loop, SPS
   int network_repeats = 3;  // interleaved end-to-end runs per implementation (median)
+  std::vector<std::string> network_models = {"mlp", "cheb4"};  // CartPole models of --network*
   int64_t env_steps = 2000000;
   int update_reps = 1000;
   int64_t e2e_steps = 20000;

@@ -120,8 +120,8 @@ class AtenFusedMlp : public torch::autograd::Function<AtenFusedMlp> {
   }
 };
 
-void head_levers(const BenchReport& report, int reps) {
-  for (const char* model : {"mlp", "cheb4"}) {
+void head_levers(const std::vector<std::string>& models, const BenchReport& report, int reps) {
+  for (const std::string& model : models) {
     for (const int64_t k : {1, 16}) {
       QNetwork net(cartpole_network(model, k, NetworkImplementation::kReference));
       FlatParameters flat(*net, k, true);
@@ -238,8 +238,9 @@ struct Learner {
   }
 };
 
-void update_and_act_levers(const BenchReport& report, int reps) {
-  for (const char* model : {"mlp", "cheb4"}) {
+void update_and_act_levers(const std::vector<std::string>& models, const BenchReport& report,
+                           int reps) {
+  for (const std::string& model : models) {
     for (const int64_t k : {1, 16}) {
       Learner l(model, k, NetworkImplementation::kReference, 4096);
       l.fill(2000);
@@ -297,6 +298,7 @@ void update_and_act_levers(const BenchReport& report, int reps) {
                                          tensor_step();
                                        },
                                        [&] {
+                                         l.use(NetworkImplementation::kFast);
                                          q->features_into(obs.data(), phi.data(), clamped.data());
                                          q->greedy_actions(phi.data(), actions.data());
                                          sink += actions[0] + clamped[0];
@@ -325,6 +327,7 @@ void update_and_act_levers(const BenchReport& report, int reps) {
              sink += fb.clamped.data_ptr<int64_t>()[0] + (fb.features.data_ptr<float>()[0] > 0);
            },
            [&] {
+             l.use(NetworkImplementation::kFast);
              q->features_into(obs.data(), phi.data(), clamped.data());
              sink += clamped[0];
            }},
@@ -370,8 +373,9 @@ void plain_loop_q(QNetwork& q, const float* phi, float* out, std::vector<float>&
 
 // Acting with plain loops instead of the GEMM: time, and how often the Q-values' bits and the
 // greedy action differ from the GEMM path's on states visited by a random policy.
-void plain_loop_levers(const BenchReport& report, int reps) {
-  for (const char* model : {"mlp", "cheb4"}) {
+void plain_loop_levers(const std::vector<std::string>& models, const BenchReport& report,
+                       int reps) {
+  for (const std::string& model : models) {
     for (const int64_t k : {1, 16}) {
       Learner l(model, k, NetworkImplementation::kFast, 16);
       QNetwork& q = l.policy;
@@ -413,8 +417,8 @@ void plain_loop_levers(const BenchReport& report, int reps) {
 
 // The pieces of an update on their own, K = 1: targets (head + amax + where vs max_q + a loop)
 // and the three bias-gradient sums of a backward (at::sum vs kernels::sum_rows).
-void piece_levers(const BenchReport& report, int reps) {
-  for (const char* model : {"mlp", "cheb4"}) {
+void piece_levers(const std::vector<std::string>& models, const BenchReport& report, int reps) {
+  for (const std::string& model : models) {
     Learner l(model, 1, NetworkImplementation::kFast, 4096);
     l.fill(2000);
     const ReplayBatch& batch = l.replay->sample(l.replay_rngs);
@@ -541,7 +545,7 @@ double loop_sps(const std::string& model, int64_t steps, bool fast) {
 
 void end_to_end(const BenchOptions& o, const std::filesystem::path& dir,
                 const BenchReport& report) {
-  for (const char* model : {"mlp", "cheb4"}) {
+  for (const std::string& model : o.network_models) {
     std::vector<double> sps[4];
     for (int r = 0; r < o.network_repeats; ++r) {  // interleaved: A B C D A B C D ...
       sps[0].push_back(trainer_sps(dir, model, o.e2e_steps, NetworkImplementation::kReference));
@@ -565,10 +569,10 @@ void network_benchmarks(const BenchOptions& o, const std::filesystem::path& dir,
   install_torch_warning_filter();
   if (o.network) {
     report({"fused_mlp_sum_vec_size", "-", "-", 1, static_cast<double>(fused_mlp_sum_vec_size())});
-    head_levers(report, o.update_reps);
-    update_and_act_levers(report, o.update_reps);
-    piece_levers(report, o.update_reps);
-    plain_loop_levers(report, o.update_reps);
+    head_levers(o.network_models, report, o.update_reps);
+    update_and_act_levers(o.network_models, report, o.update_reps);
+    piece_levers(o.network_models, report, o.update_reps);
+    plain_loop_levers(o.network_models, report, o.update_reps);
   }
   if (o.network_e2e) end_to_end(o, dir, report);
 }

@@ -159,9 +159,18 @@ void QNetworkImpl::layer_parameters(std::vector<torch::Tensor>& weights,
   }
 }
 
-void QNetworkImpl::features_into(const float* obs, float* phi, int64_t* clamped) const {
+void QNetworkImpl::features_into(const float* obs, float* phi, int64_t* clamped) {
   const int64_t d = options.obs_dim();
-  for (int64_t k = 0; k < options.population(); ++k) {
+  const int64_t k_pop = options.population();
+  if (options.implementation() == NetworkImplementation::kReference) {
+    torch::InferenceMode guard;
+    const FeatureBatch fb =
+        features_with_stats(torch::from_blob(const_cast<float*>(obs), {k_pop, 1, d}));
+    std::copy_n(fb.features.data_ptr<float>(), k_pop * feature_dim_, phi);
+    if (clamped != nullptr) std::copy_n(fb.clamped.data_ptr<int64_t>(), k_pop, clamped);
+    return;
+  }
+  for (int64_t k = 0; k < k_pop; ++k) {
     const int64_t c = feature_map_.compute(obs + k * d, phi + k * feature_dim_);
     if (clamped != nullptr) clamped[k] = c;
   }
@@ -172,9 +181,16 @@ void QNetworkImpl::greedy_actions(const float* phi, int64_t* actions, float* q) 
   const int64_t a = options.num_actions();
   q_scratch_.resize(static_cast<std::size_t>(k_pop * a));
   float* qv = q != nullptr ? q : q_scratch_.data();
-  std::vector<torch::Tensor> weights, biases;
-  layer_parameters(weights, biases);
-  fused_mlp_inference(phi, k_pop, 1, weights, biases, qv, mlp_scratch_);
+  if (options.implementation() == NetworkImplementation::kReference) {
+    torch::InferenceMode guard;
+    const torch::Tensor values =
+        head(torch::from_blob(const_cast<float*>(phi), {k_pop, 1, feature_dim_}));
+    std::copy_n(values.data_ptr<float>(), k_pop * a, qv);
+  } else {
+    std::vector<torch::Tensor> weights, biases;
+    layer_parameters(weights, biases);
+    fused_mlp_inference(phi, k_pop, 1, weights, biases, qv, mlp_scratch_);
+  }
   for (int64_t k = 0; k < k_pop; ++k) {
     const float* row = qv + k * a;
     actions[k] = std::max_element(row, row + a) - row;

@@ -19,10 +19,13 @@
 //
 // Two implementations of the same arithmetic (options.implementation, nets/implementation.h):
 // `reference` runs the modules above op by op; `fast` runs the MLP as one fused autograd node
-// (nets/fused_mlp.h) and the feature map as plain loops (nets/feature_map.h), and adds the
-// pointer-level calls a training loop makes once per environment step: `features_into`
-// (phi(s) of one state per member, with the clamp count) and `greedy_actions` (acting). The
-// parameters, their layout and initialisation are the same in both.
+// (nets/fused_mlp.h) and the feature map as plain loops (nets/feature_map.h). Every call
+// follows the switch, and both give the same numbers bit for bit (tests/test_nets.cpp). Besides
+// the tensor calls, the calls a DQN step makes, with plain buffers in and out so that the
+// fast path needs no tensor op at all: `features_into` (phi of one state per member, with the
+// clamp count), `greedy_actions` (acting), `max_q` (TD targets) and `regress` (loss and
+// backward of the gradient step). The parameters, their layout and initialisation are the same
+// in both.
 #pragma once
 
 #include <cstdint>
@@ -86,13 +89,13 @@ class QNetworkImpl : public torch::nn::Cloneable<QNetworkImpl> {
   FeatureBatch features_with_stats(const torch::Tensor& obs);
   torch::Tensor head(const torch::Tensor& features);
 
-  // The per-environment-step calls (fast on either implementation; plain loops, no tensors):
-  // obs [K, D] row-major -> phi [K, F]; clamped[k] (if non-null) receives how many of member
-  // k's D entries the normaliser clamped. The same numbers as features_with_stats.
-  void features_into(const float* obs, float* phi, int64_t* clamped = nullptr) const;
-  // Member k's greedy action (the first argmax of Q) for its one state phi[k * F, (k + 1) * F);
-  // q (if non-null) receives the Q-values [K, A]. No autograd is recorded. The same Q-values
-  // as head() (bit-identical: the same BLAS calls).
+  // One state per member, obs [K, D] row-major -> phi [K, F]; clamped[k] (if non-null) receives
+  // how many of member k's D entries the normaliser clamped: features_with_stats' numbers
+  // (the fast implementation: FeatureMap's loops, no tensor).
+  void features_into(const float* obs, float* phi, int64_t* clamped = nullptr);
+  // Member k's greedy action (the first argmax of Q, as std::max_element) for its one state
+  // phi[k * F, (k + 1) * F); q (if non-null) receives the Q-values [K, A]. No autograd is
+  // recorded. head()'s Q-values (the fast implementation: its BLAS calls, no tensor).
   void greedy_actions(const float* phi, int64_t* actions, float* q = nullptr);
 
   // The network work of one DQN gradient step, both implementations (the reference through
