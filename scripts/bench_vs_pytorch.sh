@@ -13,14 +13,16 @@
 #   RATIO mlp 2.81                 median chdqn SPS / median Python SPS
 #   PAIRS mlp 2.70 2.81 3.02       chdqn / Python within each interleaved pair
 # (and the same for cheb4). SPS = env steps per second of the training loop (acting, env step,
-# replay, training), excluding process start-up, as both programs measure it.
+# replay, training), excluding process start-up, as both programs measure it. chdqn runs with
+# the config's network.implementation (fast); --chdqn-set network.implementation=reference
+# measures the reference implementation (the same curves, bit for bit).
 # --fast-path also runs `chdqn bench --network-e2e` after each pair and reports, per model,
-#   SPS chdqn-fast-trainer <model> <sps>   Trainer::run with its networks on the fast
-#                                          implementation (the trainer's code unchanged)
-#   SPS chdqn-fast-loop <model> <sps>      the training loop with every per-step network call
-#                                          on the fast path (features_into, greedy_actions,
-#                                          max_q, regress); RATIO_FAST_LOOP <model> against
-#                                          Python (medians), PAIRS_FAST_LOOP within each repeat
+#   SPS chdqn-fast-trainer <model> <sps>   train() with network.implementation fast
+#   SPS chdqn-fast-loop <model> <sps>      a bare training loop (no run folder, logging or
+#                                          evaluation) making the same per-step network calls
+#                                          (features_into, greedy_actions, max_q, regress);
+#                                          RATIO_FAST_LOOP <model> against Python (medians),
+#                                          PAIRS_FAST_LOOP within each repeat
 # If ../shared/bench/pytorch_dqn_reference.py exists (or --cross-check names a file), that
 # older reference runs too, as a cross-check: "SPS shared <model> <sps>" (not in RATIO).
 #
@@ -46,7 +48,7 @@ while [ $# -gt 0 ]; do
     --cross-check) cross_check="$2"; shift ;;
     --no-cross-check) cross_check="" ;;
     --chdqn-set) chdqn_sets+=(--set "$2"); shift ;;
-    -h|--help) sed -n '2,29p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,31p' "$0"; exit 0 ;;
     *) echo "bench_vs_pytorch.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
   shift

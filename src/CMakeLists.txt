@@ -15,6 +15,7 @@ add_library(chdqn_envs STATIC
   envs/cartpole.cpp
   envs/mountain_car.cpp
   envs/acrobot.cpp
+  envs/pendulum.cpp
   envs/registry.cpp
   envs/trajectory.cpp)
 target_include_directories(chdqn_envs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
@@ -33,28 +34,35 @@ add_library(chdqn_core STATIC
   nets/param_table.cpp
   nets/flat_parameters.cpp
   core/files.cpp
+  core/dir_lock.cpp
   core/signals.cpp
   core/runtime.cpp
   dqn/config.cpp
+  dqn/resources.cpp
+  dqn/network_options.cpp
+  dqn/config_schema.cpp
   dqn/flat_adam.cpp
   dqn/replay.cpp
   dqn/checkpoint.cpp
+  dqn/run_status.cpp
   dqn/run_files.cpp
   dqn/progress.cpp
+  dqn/run.cpp
   dqn/train.cpp
   dqn/bench.cpp
   dqn/bench_network.cpp)
 target_include_directories(chdqn_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(chdqn_core
   PUBLIC chdqn_envs chdqn_version torch fmt::fmt spdlog::spdlog
-  PRIVATE nlohmann_json::nlohmann_json chdqn_options ${CMAKE_DL_LIBS})
+  PRIVATE nlohmann_json::nlohmann_json ZLIB::ZLIB chdqn_options ${CMAKE_DL_LIBS})
 target_precompile_headers(chdqn_core PRIVATE <torch/torch.h>)
 
 # --- configuration: the only code that includes yaml-cpp -------------------------------------
 add_library(chdqn_config STATIC
   config/yaml_tree.cpp
   config/yaml_config.cpp
-  config/sweep.cpp)
+  config/sweep.cpp
+  config/sweep_progress.cpp)
 target_include_directories(chdqn_config PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(chdqn_config PUBLIC chdqn_core yaml-cpp fmt::fmt
                                    PRIVATE nlohmann_json::nlohmann_json chdqn_options)
@@ -66,7 +74,8 @@ add_executable(chdqn
   cli/cmd_params.cpp
   cli/cmd_train.cpp
   cli/cmd_sweep.cpp
-  cli/cmd_bench.cpp)
+  cli/cmd_bench.cpp
+  cli/cmd_config.cpp)
 target_link_libraries(chdqn PRIVATE chdqn_core chdqn_config chdqn_envs chdqn_version CLI11::CLI11
                                     spdlog::spdlog nlohmann_json::nlohmann_json chdqn_options)
 set_target_properties(chdqn PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

@@ -4,7 +4,9 @@
 #   1. a tiny sweep (CartPole, 2 models x 2 seeds) through --backend slurm: every run completes
 #      and each curve.csv is identical to the local backend's;
 #   2. preemption: a running task gets SIGTERM (scancel -b --signal=TERM), checkpoints, ends;
-#      resubmitting resumes it and it finishes with the curve of an uninterrupted run.
+#      resubmitting resumes it and it finishes with the curve of an uninterrupted run;
+#   3. a sweep larger than the cluster's MaxArraySize (5 here; Slurm's default is 1001) is
+#      split into arrays the cluster accepts, followed and reported as one sweep.
 # Needs root (munged runs as user munge, /run/munge); exits 77 (ctest: skipped) otherwise.
 set -uo pipefail
 cd "$(dirname "$0")/.."
@@ -72,6 +74,7 @@ SelectTypeParameters=CR_CPU
 SchedulerType=sched/backfill
 MailProg=/bin/true
 MinJobAge=5
+MaxArraySize=5
 ReturnToService=2
 $node State=UNKNOWN
 PartitionName=ci Nodes=${node#NodeName=} Default=YES MaxTime=INFINITE State=UP
@@ -144,3 +147,18 @@ experiments/run_sweep.sh tests/data/sweeps/preempt.yaml --out "$work/pslurm" --b
 grep -q '"status": "completed"' "$run/summary.json" || fail "the resumed run did not complete"
 same_curves "$work/plocal/preempt" "$work/pslurm/preempt"
 echo "slurm: preemption and resume ok"
+
+# 3. More tasks than MaxArraySize: 2 models x 3 seeds, one seed per task = 6 tasks, 2 arrays.
+experiments/run_sweep.sh tests/data/sweeps/tiny.yaml --out "$work/big" --seeds 3 --pack 1 --backend slurm \
+  --dry-run > "$work/bigdry.log" 2>&1 || fail "dry run of 6 tasks"
+grep -q '^#SBATCH --array=0-4$' "$work/bigdry.log" && grep -q '^#SBATCH --array=0-0$' "$work/bigdry.log" \
+  || { cat "$work/bigdry.log"; fail "6 tasks were not split into arrays of 5 and 1"; }
+grep -q 'CHDQN_TASK_OFFSET=5' "$work/bigdry.log" || fail "the second array does not start at task 5"
+experiments/run_sweep.sh tests/data/sweeps/tiny.yaml --out "$work/big" --seeds 3 --pack 1 --backend slurm \
+  --time 00:10:00 --no-report > "$work/big.log" 2>&1 || { cat "$work/big.log"; fail "the 6-task sweep"; }
+grep -q "as 2 array job(s)" "$work/big.log" || fail "not submitted as 2 arrays"
+grep -q "all 6 task(s) completed" "$work/big.log" || fail "the 6-task sweep did not complete"
+experiments/run_sweep.sh tests/data/sweeps/tiny.yaml --out "$work/biglocal" --seeds 3 --no-report \
+  > "$work/biglocal.log" 2>&1 || fail "local 3-seed tiny sweep"
+same_curves "$work/biglocal/tiny" "$work/big/tiny"
+echo "slurm: arrays split at MaxArraySize ok"

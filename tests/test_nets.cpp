@@ -7,12 +7,15 @@
 #include <numbers>
 #include <vector>
 
+#include <fmt/format.h>
 #include <torch/torch.h>
 #include <catch2/catch.hpp>
 
 #include "dqn/flat_adam.h"
+#include "dqn/network_options.h"
 #include "dqn/replay.h"
-#include "dqn/trainer.h"
+#include "dqn/resources.h"
+#include "dqn/train.h"
 #include "envs/registry.h"
 #include "nets/feature_map.h"
 #include "nets/features.h"
@@ -414,7 +417,7 @@ torch::Tensor cartpole_states(int64_t population, int64_t batch) {
   return (torch::rand({population, batch, 4}) * 2 - 1) * scale;
 }
 
-// The DQN loss of Trainer::train_step on given Q-values: mean over the batch of (y - Q(s, a))^2
+// The DQN loss of Dqn::train_step (MSE) on given Q-values: mean over the batch of (y - Q(s, a))^2
 // per member, summed over members.
 torch::Tensor dqn_loss(const torch::Tensor& q, const torch::Tensor& action,
                        const torch::Tensor& y) {
@@ -714,21 +717,26 @@ TEST_CASE("fast implementation: gradients reach a differentiable input", "[nets]
 
 TEST_CASE("fast implementation: a training run gives the reference's curves, byte for byte",
           "[nets][fast][train]") {
-  // Trainer<CartPole> as it stands (reference features, acting, targets, loss, backward, Adam,
-  // greedy evaluations, checkpoints), with both networks switched to the fast implementation
-  // after construction: what the trainer gets once it builds them with it.
+  // The same config trained with network.implementation reference and fast: Dqn<CartPole>'s
+  // acting, features, targets, loss, backward and Adam, greedy evaluations, target syncs
+  // (every 200 steps from step 300 on), either loss.
   const std::string model = GENERATE("mlp", "cheb4", "fourier");
   const int population = GENERATE(1, 3);
-  CAPTURE(model, population);
+  const LossKind loss = GENERATE(LossKind::kMse, LossKind::kHuber);
+  CAPTURE(model, population, loss == LossKind::kHuber);
   const auto run = [&](const std::filesystem::path& out, NetworkImplementation impl) {
     RunConfig c = default_run_config("CartPole-v1");
     c.out_dir = out.string();
     c.run_name = "seed{seed}";
-    set_paper_model(c.network, model == "fourier" ? "cheb4" : model);
+    apply_model_label(c.network, model == "fourier" ? "cheb4" : model);
     if (model == "fourier") c.network.basis = Basis::kFourier;
-    c.budget = {.episodes = 0, .steps = 2500};
-    c.dqn.learning_starts = 500;
-    c.evaluation = {.every_episodes = 20, .episodes = 2};
+    c.network.implementation = impl;
+    c.dqn.loss = loss;
+    c.dqn.huber_delta = 0.5;  // TD errors on both sides of it
+    c.budget = {.episodes = 0, .steps = 1500};
+    c.dqn.learning_starts = 300;
+    c.dqn.target_update_every = 200;
+    c.evaluation = {.every_episodes = 15, .episodes = 2};
     c.checkpoint.every_episodes = 0;
     std::vector<MemberSpec> members;
     for (int k = 0; k < population; ++k) {
@@ -736,10 +744,7 @@ TEST_CASE("fast implementation: a training run gives the reference's curves, byt
       m.seed = static_cast<uint64_t>(k);
       members.push_back(MemberSpec{.config = m, .resolved_yaml = "", .fingerprint = "x"});
     }
-    Trainer<CartPole> t(members, TrainOptions{.quiet = true});
-    t.policy()->options.implementation(impl);
-    t.target()->options.implementation(impl);
-    REQUIRE(t.run().all_completed());
+    REQUIRE(train(members, TrainOptions{.quiet = true}).all_completed());
   };
   test::TempDir ref, fast;
   run(ref.path(), NetworkImplementation::kReference);
@@ -759,7 +764,7 @@ TEST_CASE("fast implementation: a training run gives the reference's curves, byt
 namespace {
 
 // One DQN learner: policy, target (a clone), flat buffers, Adam and a replay memory of made-up
-// transitions - Trainer's pieces, so that Trainer::train_step's body can be run two ways.
+// transitions - Dqn's pieces, so that its train_step can be run two ways.
 struct Learner {
   QNetwork policy{nullptr};
   QNetwork target{nullptr};
@@ -791,7 +796,7 @@ struct Learner {
 
 constexpr double kGamma = 0.99;
 
-// Trainer::train_step's body as it stands (reference or fast head, autograd loss).
+// Dqn::train_step as it stood before the pointer-level calls (tensor targets, autograd loss).
 void trainer_update(Learner& l, std::vector<float>& loss, std::vector<float>& q) {
   const ReplayBatch& batch = l.replay->sample(l.rngs);
   torch::Tensor y;

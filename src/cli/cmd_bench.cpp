@@ -35,12 +35,16 @@ Command add_bench_command(CLI::App& app) {
     int network_repeats = 0;  // 0: BenchOptions' default (1 with --quick)
     int64_t e2e_steps = 0;    // 0: BenchOptions' default (3,000 with --quick)
     std::vector<std::string> models;
+    std::vector<int> populations;
   };
   auto a = std::make_shared<Args>();
   cmd->add_flag("--envs", a->envs, "env steps/s per env (random actions)");
   cmd->add_flag("--updates", a->updates, "us per gradient update, per env x model");
   cmd->add_flag("--e2e", a->e2e, "end-to-end training SPS, CartPole mlp and cheb4");
-  cmd->add_flag("--population", a->population, "agent-updates/s for population sizes 1..32");
+  cmd->add_flag("--population", a->population,
+                "agent-updates/s for population sizes 1..32, reference and fast network");
+  cmd->add_option("--populations", a->populations,
+                  "population sizes of --population (default: 1 4 8 16 32)");
   cmd->add_flag("--levers", a->levers,
                 "Adam per tensor vs flat; features per minibatch vs per step");
   cmd->add_flag("--network", a->network,
@@ -79,6 +83,7 @@ Command add_bench_command(CLI::App& app) {
             if (a->network_repeats > 0) o.network_repeats = a->network_repeats;
             if (a->e2e_steps > 0) o.e2e_steps = a->e2e_steps;
             if (!a->models.empty()) o.network_models = a->models;
+            if (!a->populations.empty()) o.populations = a->populations;
             set_compute_threads(a->threads);
             const RuntimeInfo rt = runtime_info();
             fmt::print(

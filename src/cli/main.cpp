@@ -1,4 +1,5 @@
 // chdqn: the command line. `chdqn --help` lists the subcommands; each lives in cmd_<name>.cpp.
+#include <csignal>
 #include <cstdio>
 #include <exception>
 #include <string>
@@ -8,14 +9,34 @@
 
 #include "cli/commands.h"
 #include "core/runtime.h"
+#include "core/signals.h"
 #include "core/version.h"
 
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
+namespace {
+
+// The stop request is installed before anything else runs - before the shared libraries'
+// static initialisers (LibTorch's take seconds on a loaded machine), from the executable's
+// .preinit_array - so SIGINT/SIGTERM end a training run with exit 3 (and a checkpoint once
+// it has started), never with the default 130/143. A file-size limit (SIGXFSZ) fails the
+// write, which ends the run as `failed`, instead of killing the process.
+void install_signal_handlers() {
+  chdqn::StopRequest::install();
+  std::signal(SIGXFSZ, SIG_IGN);
+}
+
+}  // namespace
+
+__attribute__((section(".preinit_array"), used)) static void (*preinit_entry)() =  // NOLINT
+    &install_signal_handlers;
+
 int main(int argc, char** argv) {
   using namespace chdqn::cli;
+  // Process-wide settings, once, here at the edge (nothing deeper changes them).
   chdqn::configure_allocator();
+  chdqn::install_torch_warning_filter();
   CLI::App app{"chdqn: Chebyshev-DQN (Yazdannik et al.) and its baselines, in C++/LibTorch"};
   app.set_version_flag("--version", std::string(chdqn::build_info().version) + " (" +
                                         chdqn::build_info().git_commit + ")");
@@ -26,7 +47,7 @@ int main(int argc, char** argv) {
 
   const std::vector<Command> commands = {
       add_replay_command(app), add_params_command(app), add_train_command(app),
-      add_sweep_command(app),  add_bench_command(app),
+      add_sweep_command(app),  add_bench_command(app),  add_config_command(app),
   };
 
   try {
@@ -39,8 +60,9 @@ int main(int argc, char** argv) {
     if (!c.app->parsed()) continue;
     try {
       return c.run();
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "chdqn %s: error: %s\n", c.app->get_name().c_str(), e.what());
+    } catch (const std::exception& e) {  // one line, never a raw LibTorch backtrace
+      std::fprintf(stderr, "chdqn %s: error: %s\n", c.app->get_name().c_str(),
+                   chdqn::one_line(e).c_str());
       return kExitProblem;
     }
   }

@@ -4,13 +4,15 @@
 #include <chrono>
 
 #include <filesystem>
+#include <numeric>
 
 #include <fmt/format.h>
 
 #include <torch/torch.h>
 
+#include "dqn/dqn.h"
 #include "dqn/flat_adam.h"
-#include "dqn/trainer.h"
+#include "dqn/train.h"
 #include "envs/registry.h"
 
 namespace chdqn {
@@ -20,7 +22,7 @@ RunConfig bench_config(const std::string& env, const std::string& model,
   RunConfig c = default_run_config(env);
   c.out_dir = dir.string();
   c.run_name = "{env}/{model}/seed{seed}";
-  set_paper_model(c.network, model);
+  apply_model_label(c.network, model);
   c.evaluation = {.every_episodes = 0, .episodes = 0};
   c.checkpoint.every_episodes = 0;
   c.dqn.learning_rate = 2.5e-4;
@@ -55,7 +57,7 @@ double env_steps_per_s(int64_t steps) {
   double checksum = 0;
   const auto t0 = Clock::now();
   for (int64_t i = 0; i < steps; ++i) {
-    const auto r = env.step(static_cast<int>(actions.uniform_int(E::kSpec.num_actions)));
+    const auto r = env.step(static_cast<int>(actions.uniform_int(env.num_actions())));
     checksum += r.obs[0];
     if (r.terminated || r.truncated) env.reset(reset);
   }
@@ -64,18 +66,29 @@ double env_steps_per_s(int64_t steps) {
   return static_cast<double>(steps) / s;
 }
 
+// Steps a population with no run around it: every episode end continues.
+class Continue final : public StepObserver {
+  void diverged(int64_t /*k*/, const std::string& /*why*/) override {}
+  bool episode_ended(int64_t /*k*/, const EpisodeEnd& /*e*/) override { return true; }
+};
+
 // Microseconds per population gradient step (sample + target forward + forward + backward +
-// Adam), after filling the replay memory with `learning_starts` env steps.
+// Adam), after filling the replay memory with 2,000 env steps.
 template <Environment E>
 double update_us(const RunConfig& c, int population, int reps) {
   RunConfig cfg = c;
-  cfg.dqn.learning_starts = 1 << 30;  // iterate() only collects
-  cfg.budget.steps = 1 << 30;
-  Trainer<E> t(members_of(cfg, population), TrainOptions{.quiet = true});
-  for (int i = 0; i < 2000; ++i) t.iterate();
-  for (int i = 0; i < 50; ++i) t.train_step();  // warm up
+  cfg.dqn.learning_starts = 1 << 30;  // step() only collects
+  std::vector<uint64_t> seeds;
+  for (int k = 0; k < population; ++k) seeds.push_back(static_cast<uint64_t>(k));
+  Dqn<E> dqn(cfg, seeds);
+  std::vector<int64_t> all(seeds.size());
+  std::iota(all.begin(), all.end(), 0);
+  dqn.start(all);
+  Continue observer;
+  for (int i = 0; i < 2000; ++i) dqn.step(observer);
+  for (int i = 0; i < 50; ++i) dqn.train_step();  // warm up
   const auto t0 = Clock::now();
-  for (int i = 0; i < reps; ++i) t.train_step();
+  for (int i = 0; i < reps; ++i) dqn.train_step();
   return seconds_since(t0) / reps * 1e6;
 }
 
@@ -163,11 +176,14 @@ void run_benchmarks(const BenchOptions& o, const std::function<void(const BenchR
   }
   if (o.population) {
     for (const int k : o.populations) {
-      const RunConfig c = bench_config("CartPole-v1", "cheb4", dir);
-      const int reps = std::max(50, o.update_reps / std::max(1, k / 4));
-      const double us = update_us<CartPole>(c, k, reps);
-      report({"agent_updates_per_s", "CartPole-v1", "cheb4", k, k / us * 1e6});
-      std::filesystem::remove_all(dir);
+      for (const auto impl : {NetworkImplementation::kReference, NetworkImplementation::kFast}) {
+        RunConfig c = bench_config("CartPole-v1", "cheb4", dir);
+        c.network.implementation = impl;
+        const int reps = std::max(50, o.update_reps / std::max(1, k / 4));
+        const double us = update_us<CartPole>(c, k, reps);
+        report({"agent_updates_per_s", "CartPole-v1", "cheb4/" + to_string(impl), k, k / us * 1e6});
+        std::filesystem::remove_all(dir);
+      }
     }
   }
   if (o.levers) {

@@ -5,14 +5,14 @@
 //   head_fwd_bwd_us  forward + backward of the MLP head alone (batch 64): the per-layer modules,
 //                    one fused autograd node made of LibTorch ops (the "one graph node" lever
 //                    alone), and the fast head (one node, direct BLAS calls)
-//   update_us        one DQN gradient step, Trainer::train_step's body (sample 64, targets,
+//   update_us        one DQN gradient step, Dqn::train_step's tensor-op body (sample 64, targets,
 //                    forward, MSE, backward, FlatAdam): as it stands on the reference network,
 //                    as it stands on the fast network, and with the fast path's max_q / regress
-//   act_us           one acting step (phi of one state per member, greedy action): Trainer's
+//   act_us           one acting step (phi of one state per member, greedy action): the tensor
 //                    tensor calls on either network, and the fast path's features_into +
 //                    greedy_actions
-//   train_sps        Trainer<CartPole>::run end to end (e2e_steps, K = 1), its networks on the
-//                    reference or the fast implementation (the trainer's code unchanged)
+//   train_sps        train() end to end (e2e_steps, K = 1, CartPole) with network.implementation
+//                    reference or fast
 //   loop_sps         the training loop with every per-step call on the fast path (features_into,
 //                    greedy_actions, max_q, regress), beside the same loop on the reference calls
 //
@@ -34,10 +34,14 @@
 #include "core/runtime.h"
 #include "dqn/bench.h"
 #include "dqn/flat_adam.h"
+#include "dqn/network_options.h"
 #include "dqn/replay.h"
-#include "dqn/trainer.h"
+#include "dqn/train.h"
+#include "envs/registry.h"
+#include "nets/flat_parameters.h"
 #include "nets/fused_mlp.h"
 #include "nets/mlp_kernels.h"
+#include "nets/q_network.h"
 
 namespace chdqn {
 namespace {
@@ -194,8 +198,8 @@ struct Learner {
     }
   }
 
-  // Trainer::train_step's body (MSE, no gradient clipping), on whichever implementation the
-  // networks have.
+  // Dqn::train_step's body in tensor ops (MSE, no gradient clipping), on whichever implementation
+  // the networks have.
   void trainer_update() {
     const ReplayBatch& batch = replay->sample(replay_rngs);
     torch::Tensor y;
@@ -266,7 +270,7 @@ void update_and_act_levers(const std::vector<std::string>& models, const BenchRe
       report({"agent_updates_per_s", "CartPole-v1", fmt::format("{}/fast_regress", model), k,
               static_cast<double>(k) / update[2] * 1e6});
 
-      // The acting step as Trainer::compute_features + act do it (tensors), the same calls on
+      // The acting step in tensor ops (features_with_stats + head), the same calls on
       // the fast network, and the fast path's pointer calls.
       QNetwork& q = l.policy;
       const int64_t f = q->feature_dim();
@@ -464,22 +468,20 @@ void piece_levers(const std::vector<std::string>& models, const BenchReport& rep
   report({"bias_sums_us", "CartPole-v1", "3_layers/sum_rows", 1, sums[1]});
 }
 
-// Trainer<CartPole>::run, its networks switched to `impl` after construction.
+// train() of one CartPole run with network.implementation = impl.
 double trainer_sps(const std::filesystem::path& dir, const std::string& model, int64_t steps,
                    NetworkImplementation impl) {
   RunConfig c = bench_config("CartPole-v1", model, dir);
   c.budget.steps = steps;
-  Trainer<CartPole> t(members_of(c, 1), TrainOptions{.quiet = true});
-  t.policy()->options.implementation(impl);
-  t.target()->options.implementation(impl);
-  const TrainResult r = t.run();
+  c.network.implementation = impl;
+  const TrainResult r = train(members_of(c, 1), TrainOptions{.overwrite = true, .quiet = true});
   std::filesystem::remove_all(dir);
   return static_cast<double>(steps) / r.wall_s;
 }
 
-// The training loop of Trainer::iterate for K = 1 (epsilon-greedy, env step, phi(s') once,
+// Dqn's training loop for K = 1 (epsilon-greedy, env step, phi(s') once,
 // replay, one update per step after learning_starts, target copy every C), with every
-// per-step network call either the trainer's tensor calls on the reference network or the
+// per-step network call either the tensor calls on the reference network or the
 // fast path's pointer calls. No logging, evaluation or checkpoints.
 double loop_sps(const std::string& model, int64_t steps, bool fast) {
   const RunConfig c = bench_config("CartPole-v1", model, "/tmp");

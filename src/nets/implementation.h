@@ -7,11 +7,11 @@
 //              same BLAS GEMMs as the reference directly (nets/fused_mlp.h), and plain C++ loops
 //              for the feature map and for acting (nets/feature_map.h)
 //
-// Both give the same Q-values and gradients; tests/test_nets.cpp states where they are
-// bit-identical and where (the Fourier bases' cos) they agree to a stated tolerance.
+// Both give the same Q-values, gradients and curves bit for bit, for every basis
+// (tests/test_nets.cpp). A run config chooses with network.implementation (default fast;
+// version-1 configs, whose results were made with the reference, migrate to reference).
 #pragma once
 
-#include <optional>
 #include <string>
 #include <string_view>
 
@@ -21,12 +21,6 @@ enum class NetworkImplementation { kReference, kFast };
 
 inline std::string to_string(NetworkImplementation impl) {
   return impl == NetworkImplementation::kFast ? "fast" : "reference";
-}
-
-inline std::optional<NetworkImplementation> parse_network_implementation(std::string_view s) {
-  if (s == "reference") return NetworkImplementation::kReference;
-  if (s == "fast") return NetworkImplementation::kFast;
-  return std::nullopt;
 }
 
 }  // namespace chdqn

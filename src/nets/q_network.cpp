@@ -218,11 +218,18 @@ void QNetworkImpl::regress(const torch::Tensor& phi, const torch::Tensor& action
                       loss_kind.huber ? loss_kind.huber_delta : 0.0, loss, mean_q, mlp_scratch_);
     return;
   }
-  const torch::Tensor q_sa = head(phi).gather(2, action.unsqueeze(2)).squeeze(2);
-  const torch::Tensor per_member =
-      loss_kind.huber
-          ? torch::huber_loss(q_sa, target, at::Reduction::None, loss_kind.huber_delta).mean(1)
-          : (q_sa - target).square().mean(1);
+  // Written on the TD error rather than with torch::huber_loss(q_sa, target), which saves the
+  // target for backward (and an inference-mode target cannot be saved).
+  const torch::Tensor q_sa = head(phi).gather(2, action.unsqueeze(2)).squeeze(2);  // [K, B]
+  const torch::Tensor td = q_sa - target;
+  torch::Tensor per_member;  // [K]
+  if (!loss_kind.huber) {
+    per_member = td.square().mean(1);
+  } else {  // quadratic within delta, linear beyond
+    const double delta = loss_kind.huber_delta;
+    const torch::Tensor a = td.abs();
+    per_member = torch::where(a <= delta, 0.5 * td.square(), delta * (a - 0.5 * delta)).mean(1);
+  }
   per_member.sum().backward();
   const torch::Tensor q_mean = q_sa.detach().mean(1);
   std::copy_n(per_member.detach().data_ptr<float>(), k_pop, loss);

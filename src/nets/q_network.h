@@ -102,8 +102,9 @@ class QNetworkImpl : public torch::nn::Cloneable<QNetworkImpl> {
   // autograd, the fast one in one call without it): for every member k,
   //   loss[k] = mean over b of l(Q_k(phi[k, b])[action[k, b]] - target[k, b])
   // and the gradient of sum_k loss[k] added into the parameters' .grad() (zero them first),
-  // exactly what head(phi).gather(2, action.unsqueeze(2)).squeeze(2) -> (q_sa - y).square()
-  // (or huber_loss(.., None, delta)) -> .mean(1) -> .sum().backward() computes; mean_q[k]
+  // exactly what head(phi).gather(2, action.unsqueeze(2)).squeeze(2) -> td = q_sa - y ->
+  // td.square() (or Huber: where(|td| <= delta, 0.5 td^2, delta (|td| - delta / 2))) ->
+  // .mean(1) -> .sum().backward() computes (the reference runs just that); mean_q[k]
   // receives mean over b of Q(s, a). phi [K, B, F], action [K, B] int64, target [K, B] float.
   void regress(const torch::Tensor& phi, const torch::Tensor& action, const torch::Tensor& target,
                const RegressionLoss& loss_kind, float* loss, float* mean_q);
