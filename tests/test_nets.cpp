@@ -728,8 +728,7 @@ TEST_CASE("fast implementation: a training run gives the reference's curves, byt
     RunConfig c = default_run_config("CartPole-v1");
     c.out_dir = out.string();
     c.run_name = "seed{seed}";
-    apply_model_label(c.network, model == "fourier" ? "cheb4" : model);
-    if (model == "fourier") c.network.basis = Basis::kFourier;
+    apply_model_label(c.network, model == "fourier" ? "fourier4" : model);
     c.network.implementation = impl;
     c.dqn.loss = loss;
     c.dqn.huber_delta = 0.5;  // TD errors on both sides of it

@@ -1,5 +1,7 @@
 #include "dqn/run.h"
 
+#include <sys/resource.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -250,6 +252,9 @@ void PopulationRun::write_summary(const Member& m) const {
   const RunConfig& c = m.config();
   const double wall = wall_now() + m.history.wall_s;
   const PopulationFacts f = pop_->facts();
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  const int64_t peak_rss = static_cast<int64_t>(usage.ru_maxrss) * 1024;  // Linux: in KiB
   const RunSummary s{
       .status = to_string(m.status),
       .message = m.message,
@@ -265,6 +270,8 @@ void PopulationRun::write_summary(const Member& m) const {
       .feature_dim = f.feature_dim,
       .replay_bytes = f.replay_bytes_per_member,
       .population = pop_->size(),
+      .peak_rss_bytes = peak_rss,
+      .peak_rss_bytes_per_member = peak_rss / std::max<int64_t>(1, pop_->size()),
       .score_window = c.score_window,
       .final_score = tail_mean(m.history.returns, static_cast<std::size_t>(c.score_window)),
       .final_eval = m.history.last_eval,

@@ -54,6 +54,8 @@ std::string summary_json(const RunSummary& s) {
       {"feature_dim", s.feature_dim},
       {"replay_bytes", s.replay_bytes},
       {"population", s.population},
+      {"peak_rss_bytes", s.peak_rss_bytes},
+      {"peak_rss_bytes_per_member", s.peak_rss_bytes_per_member},
       {"score_window", s.score_window},
       {"final_score", std::isfinite(s.final_score) ? json(s.final_score) : json()},
       {"final_eval", opt_json(s.final_eval)},

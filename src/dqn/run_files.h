@@ -56,6 +56,10 @@ struct RunSummary {
   int64_t feature_dim = 0;
   int64_t replay_bytes = 0;
   int64_t population = 1;
+  // The process's peak resident memory so far (getrusage ru_maxrss) and its share per member
+  // (peak / population): the whole process is measured, not a member alone.
+  int64_t peak_rss_bytes = 0;
+  int64_t peak_rss_bytes_per_member = 0;
   int score_window = 100;
   double final_score = 0;  // mean return of the last score_window episodes
   std::optional<double> final_eval;
