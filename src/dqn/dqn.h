@@ -48,6 +48,13 @@
 
 namespace chdqn {
 
+// The loss of each member's minibatch from its TD errors td = Q(s, a; theta) - y ([K, B] -> [K]):
+// the mean of td^2 (mse), or of Huber's 0.5 td^2 within delta and delta (|td| - delta / 2)
+// beyond - the network's regression_loss, what regress() computes and differentiates.
+inline torch::Tensor td_loss(const torch::Tensor& td, LossKind loss, double huber_delta) {
+  return regression_loss(td, {.huber = loss == LossKind::kHuber, .huber_delta = huber_delta});
+}
+
 template <Environment Env>
 class Dqn final : public Population {
  public:

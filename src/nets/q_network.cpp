@@ -218,22 +218,19 @@ void QNetworkImpl::regress(const torch::Tensor& phi, const torch::Tensor& action
                       loss_kind.huber ? loss_kind.huber_delta : 0.0, loss, mean_q, mlp_scratch_);
     return;
   }
-  // Written on the TD error rather than with torch::huber_loss(q_sa, target), which saves the
-  // target for backward (and an inference-mode target cannot be saved).
   const torch::Tensor q_sa = head(phi).gather(2, action.unsqueeze(2)).squeeze(2);  // [K, B]
-  const torch::Tensor td = q_sa - target;
-  torch::Tensor per_member;  // [K]
-  if (!loss_kind.huber) {
-    per_member = td.square().mean(1);
-  } else {  // quadratic within delta, linear beyond
-    const double delta = loss_kind.huber_delta;
-    const torch::Tensor a = td.abs();
-    per_member = torch::where(a <= delta, 0.5 * td.square(), delta * (a - 0.5 * delta)).mean(1);
-  }
+  const torch::Tensor per_member = regression_loss(q_sa - target, loss_kind);      // [K]
   per_member.sum().backward();
   const torch::Tensor q_mean = q_sa.detach().mean(1);
   std::copy_n(per_member.detach().data_ptr<float>(), k_pop, loss);
   std::copy_n(q_mean.data_ptr<float>(), k_pop, mean_q);
+}
+
+torch::Tensor regression_loss(const torch::Tensor& td, const RegressionLoss& loss) {
+  if (!loss.huber) return td.square().mean(1);
+  const double delta = loss.huber_delta;
+  const torch::Tensor a = td.abs();
+  return torch::where(a <= delta, 0.5 * td.square(), delta * (a - 0.5 * delta)).mean(1);
 }
 
 void QNetworkImpl::max_q(const torch::Tensor& phi, float* out) {

@@ -69,6 +69,12 @@ struct RegressionLoss {
   double huber_delta = 1.0;  // > 0
 };
 
+// Each member's mean loss from its TD errors td = Q(s, a) - y ([K, B] -> [K]): the mean of td^2,
+// or of Huber's 0.5 td^2 within delta and delta (|td| - delta / 2) beyond. Written on the TD
+// error rather than with torch::huber_loss(q, y), which saves its target y for backward (and a
+// y built under InferenceMode cannot be saved). The reference regress() differentiates it.
+torch::Tensor regression_loss(const torch::Tensor& td, const RegressionLoss& loss);
+
 // What one call of `features_with_stats` returns.
 struct FeatureBatch {
   torch::Tensor features;  // [..., F]
