@@ -173,7 +173,10 @@ TEST_CASE(
   const Reference& ref = reference();
   test::TempDir tmp;
   const fs::path run = tmp.path() / "out" / kRun;
-  const auto args = train_args(tmp / "out", {}, {"--resume"});
+  // The reference implementation (the same curves, bit for bit, ~3x slower): the holder must
+  // still be training when the second writer has started up.
+  const auto args =
+      train_args(tmp / "out", {{"network.implementation", "reference"}}, {"--resume"});
   const pid_t holder = test::spawn_cli(args, tmp / "holder.log");
   REQUIRE(test::wait_for([&] { return fs::exists(run / "checkpoint.pt"); }));
   std::string out;
