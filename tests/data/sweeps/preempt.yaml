@@ -11,3 +11,6 @@ overrides:
   checkpoint.every_episodes: 10
   evaluation.every_episodes: 0
   evaluation.episodes: 2
+  # The reference implementation (the same curves as fast, ~3x slower): long enough that the
+  # tests can interrupt it mid-run.
+  network.implementation: reference
