@@ -26,6 +26,9 @@ target_link_libraries(chdqn_envs PUBLIC fmt::fmt PRIVATE nlohmann_json::nlohmann
 # reuse it with REUSE_FROM.
 add_library(chdqn_core STATIC
   nets/features.cpp
+  nets/feature_map.cpp
+  nets/mlp_kernels.cpp
+  nets/fused_mlp.cpp
   nets/batched_linear.cpp
   nets/q_network.cpp
   nets/param_table.cpp
@@ -46,7 +49,8 @@ add_library(chdqn_core STATIC
   dqn/progress.cpp
   dqn/run.cpp
   dqn/train.cpp
-  dqn/bench.cpp)
+  dqn/bench.cpp
+  dqn/bench_network.cpp)
 target_include_directories(chdqn_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(chdqn_core
   PUBLIC chdqn_envs chdqn_version torch fmt::fmt spdlog::spdlog

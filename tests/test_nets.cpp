@@ -7,15 +7,24 @@
 #include <numbers>
 #include <vector>
 
+#include <fmt/format.h>
 #include <torch/torch.h>
 #include <catch2/catch.hpp>
 
+#include "dqn/flat_adam.h"
 #include "dqn/network_options.h"
+#include "dqn/replay.h"
 #include "dqn/resources.h"
+#include "dqn/train.h"
 #include "envs/registry.h"
+#include "nets/feature_map.h"
 #include "nets/features.h"
+#include "nets/flat_parameters.h"
+#include "nets/fused_mlp.h"
+#include "nets/mlp_kernels.h"
 #include "nets/param_table.h"
 #include "nets/q_network.h"
+#include "test_util.h"
 
 using namespace chdqn;
 
@@ -371,4 +380,488 @@ TEST_CASE("controls: mlp_norm sees the normalised input, mlp_wide matches Ch-DQN
     RunConfig c = default_run_config("CartPole-v1");
     CHECK(matched_mlp_width(c, 4) == 71);  // 4-71-71-2: 5,611 parameters vs Ch-DQN's 5,634
   }
+}
+
+// ---- The fast implementation against the reference ------------------------------------------
+
+namespace {
+
+struct Variant {
+  const char* name;
+  Basis basis;
+  bool normalize_input;
+  int degree;
+};
+
+// Every feature map a QNetwork can have (fourier_coupled at N = 2 keeps it small: 81 features).
+const std::vector<Variant> kVariants = {{"none", Basis::kNone, false, 4},
+                                        {"normalize_input", Basis::kNone, true, 4},
+                                        {"chebyshev", Basis::kChebyshev, false, 4},
+                                        {"chebyshev N=8", Basis::kChebyshev, false, 8},
+                                        {"fourier", Basis::kFourier, false, 4},
+                                        {"fourier_coupled", Basis::kFourierCoupled, false, 2}};
+
+QNetwork make_network(const Variant& v, int64_t population, NetworkImplementation impl) {
+  QNetworkOptions o = cartpole_options(v.basis, v.degree, population);
+  o.normalize_input(v.normalize_input).implementation(impl);
+  QNetwork q(o);
+  std::vector<uint64_t> seeds;
+  for (int64_t k = 0; k < population; ++k) seeds.push_back(100 + 7 * k);
+  q->initialize(seeds);
+  return q;
+}
+
+// CartPole-like states, some beyond the normaliser's bounds (so the clamp is exercised).
+torch::Tensor cartpole_states(int64_t population, int64_t batch) {
+  const auto scale = torch::tensor({3.0F, 4.0F, 0.3F, 4.5F});
+  return (torch::rand({population, batch, 4}) * 2 - 1) * scale;
+}
+
+// The DQN loss of Dqn::train_step (MSE) on given Q-values: mean over the batch of (y - Q(s, a))^2
+// per member, summed over members.
+torch::Tensor dqn_loss(const torch::Tensor& q, const torch::Tensor& action,
+                       const torch::Tensor& y) {
+  const auto q_sa = q.gather(2, action.unsqueeze(2)).squeeze(2);
+  return (q_sa - y).square().mean(1).sum();
+}
+
+}  // namespace
+
+TEST_CASE("fast implementation: the kernels compute what LibTorch's bmm / baddbmm compute",
+          "[nets][fast]") {
+  // Shapes on both sides of LibTorch's 400-multiply-add threshold, square and odd.
+  const std::vector<std::array<int64_t, 3>> shapes = {
+      {64, 20, 64}, {64, 64, 64}, {64, 64, 2}, {1, 4, 64},    {1, 64, 2},    {1, 20, 64},
+      {64, 4, 64},  {3, 5, 7},    {2, 3, 2},   {64, 625, 64}, {32, 12, 128}, {128, 128, 3}};
+  for (const auto& [m, k, n] : shapes) {
+    CAPTURE(m, k, n);
+    for (int trial = 0; trial < 3; ++trial) {
+      const auto a = torch::randn({1, m, k});
+      const auto w = torch::randn({1, k, n});
+      const auto bias = torch::randn({1, 1, n});
+      const auto g = torch::randn({1, m, n});
+      auto c = torch::empty({1, m, n});
+      kernels::linear_forward(m, k, n, a.data_ptr<float>(), w.data_ptr<float>(),
+                              bias.data_ptr<float>(), c.data_ptr<float>());
+      CHECK(same(c, torch::baddbmm(bias, a, w)));
+      auto gw = torch::empty({1, k, n});
+      kernels::matmul_at_b(m, k, n, a.data_ptr<float>(), g.data_ptr<float>(), gw.data_ptr<float>());
+      CHECK(same(gw, a.transpose(1, 2).bmm(g)));
+      auto ga = torch::empty({1, m, k});
+      kernels::matmul_a_bt(m, n, k, g.data_ptr<float>(), w.data_ptr<float>(), ga.data_ptr<float>());
+      CHECK(same(ga, g.bmm(w.transpose(1, 2))));
+    }
+  }
+  const auto x = torch::tensor({-1.0F, -0.0F, 0.0F, 2.0F, std::numeric_limits<float>::quiet_NaN()});
+  auto r = x.clone();
+  kernels::relu_inplace(r.data_ptr<float>(), 5);
+  const auto ref = torch::relu(x);
+  for (int i = 0; i < 5; ++i) {
+    const float u = r[i].item<float>(), v = ref[i].item<float>();
+    CHECK((std::isnan(u) ? std::isnan(v) : u == v && std::signbit(u) == std::signbit(v)));
+  }
+  const auto grad = torch::randn({5});
+  auto gr = grad.clone();
+  kernels::relu_backward_inplace(gr.data_ptr<float>(), ref.data_ptr<float>(), 5);
+  CHECK(same(gr, torch::threshold_backward(grad, ref, 0)));
+}
+
+TEST_CASE("fast implementation: the bias gradient's sum is LibTorch's, in its order",
+          "[nets][fast]") {
+  // kernels::sum_rows reproduces at::sum over the rows of [rows, cols] blocks for the vector
+  // width of LibTorch's kernels on this CPU; shapes well beyond the ones it is checked on at
+  // start-up, magnitudes spread so that a different order would show.
+  const std::vector<int64_t> all_rows = {2, 3, 7, 16, 17, 63, 64, 65, 256, 1000};
+  const std::vector<int64_t> all_cols = {2,  3,  5,  8,   16,  24,  31, 32,
+                                         33, 64, 71, 100, 128, 129, 200};
+  bool some_width_matches = false;
+  for (const int64_t vec : {8, 16}) {
+    bool all = true;
+    for (const int64_t rows : all_rows) {
+      for (const int64_t cols : all_cols) {
+        const auto t =
+            torch::randn({2, rows, cols}) * torch::exp(torch::randn({2, rows, cols}) * 3);
+        const auto expected = t.sum(1, true);
+        auto got = torch::empty_like(expected);
+        for (int64_t k = 0; k < 2; ++k) {
+          kernels::sum_rows(t.data_ptr<float>() + k * rows * cols, rows, cols, vec,
+                            got.data_ptr<float>() + k * cols);
+        }
+        all = all && same(got, expected);
+      }
+    }
+    some_width_matches = some_width_matches || all;
+  }
+  CHECK(some_width_matches);
+  // The start-up check found the width too (else the fast path sums with at::sum: still exact,
+  // slower).
+  CHECK(fused_mlp_sum_vec_size() > 0);
+}
+
+TEST_CASE("fast implementation: FeatureMap is the tensor feature map", "[nets][fast]") {
+  for (const auto& v : kVariants) {
+    CAPTURE(v.name);
+    QNetwork ref = make_network(v, 1, NetworkImplementation::kReference);
+    const auto obs = cartpole_states(1, 500).squeeze(0);  // [500, 4]
+    const FeatureBatch expected = ref->features_with_stats(obs);
+    auto phi = torch::empty({500, ref->feature_dim()});
+    std::vector<int64_t> clamped(500);
+    FeatureMap map(FeatureMapOptions{.basis = v.basis,
+                                     .obs_dim = 4,
+                                     .degree = v.degree,
+                                     .normalize = v.normalize_input,
+                                     .low = ref->options.low(),
+                                     .high = ref->options.high()});
+    REQUIRE(map.feature_dim() == ref->feature_dim());
+    for (int64_t i = 0; i < 500; ++i) {
+      clamped[i] = map.compute(obs[i].data_ptr<float>(), phi[i].data_ptr<float>());
+    }
+    CHECK(same(torch::tensor(clamped), expected.clamped));
+    CHECK(same(phi, expected.features));  // the same float operations: bit-identical
+  }
+  // Non-finite states: NaN propagates and counts as clamped, +-inf clamps.
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const float inf = std::numeric_limits<float>::infinity();
+  QNetwork cheb = make_network(kVariants[2], 1, NetworkImplementation::kReference);
+  const auto bad = torch::tensor({{nan, inf, -inf, 0.0F}});
+  const auto expected = cheb->features_with_stats(bad);
+  std::vector<float> phi(20);
+  int64_t clamped = 0;
+  cheb->features_into(bad.data_ptr<float>(), phi.data(), &clamped);
+  CHECK(clamped == expected.clamped.item<int64_t>());
+  CHECK(clamped == 3);
+  for (int i = 0; i < 20; ++i) {
+    const float e = expected.features[0][i].item<float>();
+    CHECK((std::isnan(e) ? std::isnan(phi[i]) : phi[i] == e));
+  }
+  // cos is LibTorch's, on the arguments the bases produce.
+  const auto args = torch::rand({100000}) * 40 - 10;
+  std::vector<float> c(100000);
+  const float* a = args.data_ptr<float>();
+  for (int i = 0; i < 100000; ++i) c[i] = kernels::cos(a[i]);
+  CHECK(same(torch::tensor(c), torch::cos(args)));
+  // The frequency tables are the layers' buffers.
+  CHECK(same(torch::tensor(fourier_frequencies(6)), FourierLayer(6)->frequencies));
+  CHECK(same(torch::tensor(coupled_fourier_frequencies(3, 2)).reshape({3, 27}),
+             CoupledFourierLayer(3, 2)->frequencies));
+}
+
+TEST_CASE("fast implementation: the same Q-values and gradients as the reference", "[nets][fast]") {
+  const int64_t population = GENERATE(1, 3);
+  const bool flat = GENERATE(false, true);  // gradients into a FlatParameters buffer, or not
+  for (const auto& v : kVariants) {
+    CAPTURE(v.name, population, flat);
+    QNetwork ref = make_network(v, population, NetworkImplementation::kReference);
+    QNetwork fast = make_network(v, population, NetworkImplementation::kFast);
+    std::optional<FlatParameters> ref_flat, fast_flat;
+    if (flat) {
+      ref_flat.emplace(*ref, population, true);
+      fast_flat.emplace(*fast, population, true);
+    }
+    const auto obs = cartpole_states(population, 64);
+    const auto phi = ref->features(obs).detach();  // the same input to both heads
+    const auto action = torch::randint(0, 2, {population, 64}, torch::kInt64);
+    const auto y = torch::randn({population, 64});
+
+    // Forward, with autograd recording and without.
+    const auto q_ref = ref->head(phi);
+    const auto q_fast = fast->head(phi);
+    CHECK(same(q_ref, q_fast));
+    CHECK(q_fast.requires_grad());
+    {
+      torch::InferenceMode guard;
+      const auto q_inf = fast->head(phi);
+      CHECK_FALSE(q_inf.requires_grad());
+      CHECK(same(q_inf, q_ref.detach()));
+    }
+    if (population == 1) CHECK(same(fast->head(phi[0]), q_ref[0]));  // [B, F] input
+
+    // Gradients of the DQN loss, twice (the second backward accumulates onto the first).
+    for (int pass = 0; pass < 2; ++pass) {
+      CAPTURE(pass);
+      dqn_loss(ref->head(phi), action, y).backward();
+      dqn_loss(fast->head(phi), action, y).backward();
+      const auto pr = ref->named_parameters();
+      const auto pf = fast->named_parameters();
+      for (const auto& item : pr) {
+        CAPTURE(item.key());
+        REQUIRE(pf[item.key()].grad().defined());
+        CHECK(same(item.value().grad(), pf[item.key()].grad()));
+      }
+    }
+    if (flat) CHECK(same(ref_flat->grad(), fast_flat->grad()));
+
+    // A member of the population computes what it computes alone.
+    if (population > 1) {
+      QNetwork single = make_network(v, 1, NetworkImplementation::kFast);
+      const std::vector<uint64_t> seed = {107};
+      single->initialize(seed);
+      torch::InferenceMode guard;
+      CHECK(same(single->head(phi.slice(0, 1, 2))[0], q_ref.detach()[1]));
+    }
+
+    // Acting: one state per member.
+    const auto one = obs.slice(1, 0, 1).contiguous();  // [K, 1, 4]
+    const auto phi_one = ref->features(one).contiguous();
+    std::vector<float> q(population * 2), q_ref_calls(population * 2);
+    std::vector<int64_t> actions(population), actions_ref(population);
+    fast->greedy_actions(phi_one.data_ptr<float>(), actions.data(), q.data());
+    ref->greedy_actions(phi_one.data_ptr<float>(), actions_ref.data(), q_ref_calls.data());
+    CHECK(q == q_ref_calls);
+    CHECK(actions == actions_ref);
+    torch::Tensor q_expected;
+    {
+      torch::InferenceMode guard;
+      q_expected = ref->head(phi_one).reshape({population * 2});
+    }
+    CHECK(same(torch::tensor(q), q_expected));
+    for (int64_t k = 0; k < population; ++k) {
+      CHECK(actions[k] == (q[2 * k + 1] > q[2 * k] ? 1 : 0));  // the first argmax
+    }
+    // features_into: one state per member, into a caller buffer.
+    std::vector<float> phi_into(population * ref->feature_dim());
+    std::vector<int64_t> clamped(population);
+    fast->features_into(one.data_ptr<float>(), phi_into.data(), clamped.data());
+    std::vector<float> phi_ref_calls(population * ref->feature_dim());
+    std::vector<int64_t> clamped_ref(population);
+    ref->features_into(one.data_ptr<float>(), phi_ref_calls.data(), clamped_ref.data());
+    CHECK(phi_into == phi_ref_calls);
+    CHECK(clamped == clamped_ref);
+    const auto fb = ref->features_with_stats(one);
+    CHECK(same(torch::tensor(clamped), fb.clamped.reshape({population})));
+    CHECK(same(torch::tensor(phi_into).reshape(fb.features.sizes()), fb.features));
+  }
+}
+
+TEST_CASE("fast implementation: regress and max_q are the trainer's loss, backward and targets",
+          "[nets][fast]") {
+  const int64_t population = GENERATE(1, 3);
+  const bool huber = GENERATE(false, true);
+  const bool flat = GENERATE(false, true);
+  for (const auto& v : kVariants) {
+    CAPTURE(v.name, population, huber, flat);
+    QNetwork ref = make_network(v, population, NetworkImplementation::kReference);
+    QNetwork fast = make_network(v, population, NetworkImplementation::kFast);
+    std::optional<FlatParameters> ref_flat, fast_flat;
+    if (flat) {
+      ref_flat.emplace(*ref, population, true);
+      fast_flat.emplace(*fast, population, true);
+    }
+    const auto phi = ref->features(cartpole_states(population, 64)).detach();
+    const auto action = torch::randint(0, 2, {population, 64}, torch::kInt64);
+    const auto y = torch::randn({population, 64}) * 3;  // both sides of the Huber threshold
+    const RegressionLoss kind{.huber = huber, .huber_delta = 1.0};
+    std::vector<float> loss_ref(population), loss_fast(population), q_ref(population),
+        q_fast(population);
+    for (int pass = 0; pass < 2; ++pass) {  // the second accumulates onto the first
+      ref->regress(phi, action, y, kind, loss_ref.data(), q_ref.data());
+      fast->regress(phi, action, y, kind, loss_fast.data(), q_fast.data());
+      CHECK(loss_ref == loss_fast);
+      CHECK(q_ref == q_fast);
+      const auto pr = ref->named_parameters();
+      const auto pf = fast->named_parameters();
+      for (const auto& item : pr) {
+        CAPTURE(item.key(), pass);
+        CHECK(same(item.value().grad(), pf[item.key()].grad()));
+      }
+    }
+    // The trainer's own expressions give the same loss.
+    const auto q_sa = ref->head(phi).gather(2, action.unsqueeze(2)).squeeze(2).detach();
+    const auto expected = huber ? torch::huber_loss(q_sa, y, at::Reduction::None, 1.0).mean(1)
+                                : (q_sa - y).square().mean(1);
+    CHECK(same(torch::tensor(loss_fast), expected));
+    // Targets: max over actions, as head(phi).amax(2).
+    std::vector<float> m_ref(population * 64), m_fast(population * 64);
+    ref->max_q(phi, m_ref.data());
+    fast->max_q(phi, m_fast.data());
+    CHECK(m_ref == m_fast);
+    torch::InferenceMode guard;
+    CHECK(same(torch::tensor(m_fast).reshape({population, 64}), ref->head(phi).amax(2)));
+  }
+}
+
+TEST_CASE("fast implementation: clone() and load() keep the fast path on the right weights",
+          "[nets][fast]") {
+  // Cloneable::clone replaces the layers' parameter tensors after reset(): the fast path must
+  // read the clone's, not the tensors reset() made (the target network is a clone).
+  QNetwork fast = make_network(kVariants[2], 2, NetworkImplementation::kFast);
+  auto target = std::dynamic_pointer_cast<QNetworkImpl>(fast->clone());
+  FlatParameters flat(*target, 2, false);
+  const auto phi = fast->features(cartpole_states(2, 8)).detach();
+  torch::InferenceMode guard;
+  CHECK(same(target->head(phi), fast->head(phi)));
+  flat.data().mul_(0.5);
+  CHECK_FALSE(same(target->head(phi), fast->head(phi)));
+  std::vector<float> q(4);
+  std::vector<int64_t> a(2);
+  const auto one = phi.slice(1, 0, 1).contiguous();
+  target->greedy_actions(one.data_ptr<float>(), a.data(), q.data());
+  CHECK(same(torch::tensor(q).reshape({2, 1, 2}), target->head(one)));
+}
+
+TEST_CASE("fast implementation: gradients reach a differentiable input", "[nets][fast]") {
+  QNetwork ref = make_network(kVariants[0], 2, NetworkImplementation::kReference);
+  QNetwork fast = make_network(kVariants[0], 2, NetworkImplementation::kFast);
+  const auto x0 = cartpole_states(2, 16);
+  auto xr = x0.clone().requires_grad_(true);
+  auto xf = x0.clone().requires_grad_(true);
+  ref->head(xr).square().sum().backward();
+  fast->head(xf).square().sum().backward();
+  CHECK(same(xr.grad(), xf.grad()));
+  // Through the feature map too: the fast path hands differentiable input to the modules.
+  QNetwork cheb = make_network(kVariants[2], 1, NetworkImplementation::kFast);
+  auto s = x0.slice(0, 0, 1).clone().requires_grad_(true);
+  cheb->forward(s).sum().backward();
+  CHECK(s.grad().defined());
+}
+
+TEST_CASE("fast implementation: a training run gives the reference's curves, byte for byte",
+          "[nets][fast][train]") {
+  // The same config trained with network.implementation reference and fast: Dqn<CartPole>'s
+  // acting, features, targets, loss, backward and Adam, greedy evaluations, target syncs
+  // (every 200 steps from step 300 on), either loss.
+  const std::string model = GENERATE("mlp", "cheb4", "fourier");
+  const int population = GENERATE(1, 3);
+  const LossKind loss = GENERATE(LossKind::kMse, LossKind::kHuber);
+  CAPTURE(model, population, loss == LossKind::kHuber);
+  const auto run = [&](const std::filesystem::path& out, NetworkImplementation impl) {
+    RunConfig c = default_run_config("CartPole-v1");
+    c.out_dir = out.string();
+    c.run_name = "seed{seed}";
+    apply_model_label(c.network, model == "fourier" ? "fourier4" : model);
+    c.network.implementation = impl;
+    c.dqn.loss = loss;
+    c.dqn.huber_delta = 0.5;  // TD errors on both sides of it
+    c.budget = {.episodes = 0, .steps = 1500};
+    c.dqn.learning_starts = 300;
+    c.dqn.target_update_every = 200;
+    c.evaluation = {.every_episodes = 15, .episodes = 2};
+    c.checkpoint.every_episodes = 0;
+    std::vector<MemberSpec> members;
+    for (int k = 0; k < population; ++k) {
+      RunConfig m = c;
+      m.seed = static_cast<uint64_t>(k);
+      members.push_back(MemberSpec{.config = m, .resolved_yaml = "", .fingerprint = "x"});
+    }
+    REQUIRE(train(members, TrainOptions{.quiet = true}).all_completed());
+  };
+  test::TempDir ref, fast;
+  run(ref.path(), NetworkImplementation::kReference);
+  run(fast.path(), NetworkImplementation::kFast);
+  for (int k = 0; k < population; ++k) {
+    for (const char* file : {"curve.csv", "eval.csv"}) {
+      CAPTURE(k, file);
+      const auto dir = fmt::format("seed{}", k);
+      const auto a = test::without_last_column(test::slurp(ref.path() / dir / file));
+      const auto b = test::without_last_column(test::slurp(fast.path() / dir / file));
+      CHECK(a.size() > 40);
+      CHECK(a == b);
+    }
+  }
+}
+
+namespace {
+
+// One DQN learner: policy, target (a clone), flat buffers, Adam and a replay memory of made-up
+// transitions - Dqn's pieces, so that its train_step can be run two ways.
+struct Learner {
+  QNetwork policy{nullptr};
+  QNetwork target{nullptr};
+  std::optional<FlatParameters> policy_flat, target_flat;
+  std::optional<FlatAdam> adam;
+  std::optional<ReplayMemory> replay;
+  std::vector<Rng> rngs;
+
+  Learner(const std::string& model, int64_t population, NetworkImplementation impl) {
+    policy = make_network(model == "mlp" ? kVariants[0] : kVariants[2], population, impl);
+    target = std::dynamic_pointer_cast<QNetworkImpl>(policy->clone());
+    policy_flat.emplace(*policy, population, true);
+    target_flat.emplace(*target, population, false);
+    adam.emplace(*policy_flat, FlatAdamOptions{.lr = 1e-3});
+    replay.emplace(population, 512, policy->feature_dim(), 64);
+    torch::manual_seed(5);  // the same transitions for every learner
+    const int64_t f = policy->feature_dim();
+    for (int i = 0; i < 300; ++i) {
+      const auto s = policy->features(cartpole_states(population, 2)).contiguous();
+      for (int64_t k = 0; k < population; ++k) {
+        const float* p = s.data_ptr<float>() + k * 2 * f;
+        replay->store(k, p, i % 2, i % 7 == 0 ? 0.0F : 1.0F, p + f, i % 11 == 0);
+      }
+      replay->advance();
+    }
+    for (int64_t k = 0; k < population; ++k) rngs.emplace_back(k, Stream::kReplay);
+  }
+};
+
+constexpr double kGamma = 0.99;
+
+// Dqn::train_step as it stood before the pointer-level calls (tensor targets, autograd loss).
+void trainer_update(Learner& l, std::vector<float>& loss, std::vector<float>& q) {
+  const ReplayBatch& batch = l.replay->sample(l.rngs);
+  torch::Tensor y;
+  {
+    torch::InferenceMode guard;
+    const torch::Tensor next_max = l.target->head(batch.next_phi).amax(2);
+    y = torch::where(batch.terminated, batch.reward, batch.reward + kGamma * next_max);
+  }
+  const auto q_sa = l.policy->head(batch.phi).gather(2, batch.action.unsqueeze(2)).squeeze(2);
+  const auto per_member = (q_sa - y).square().mean(1);
+  l.policy_flat->zero_grad();
+  per_member.sum().backward();
+  l.adam->step();
+  const auto mean_q = q_sa.detach().mean(1);
+  std::copy_n(per_member.detach().data_ptr<float>(), loss.size(), loss.begin());
+  std::copy_n(mean_q.data_ptr<float>(), q.size(), q.begin());
+}
+
+// The same update with the pointer-level calls: max_q for the targets (y in a loop, in the
+// float arithmetic of `reward + gamma * next_max`), regress for loss and backward.
+void regress_update(Learner& l, std::vector<float>& loss, std::vector<float>& q) {
+  const ReplayBatch& batch = l.replay->sample(l.rngs);
+  const int64_t n = batch.reward.numel();
+  std::vector<float> next_max(n), y(n);
+  l.target->max_q(batch.next_phi, next_max.data());
+  const float* r = batch.reward.data_ptr<float>();
+  const bool* term = batch.terminated.data_ptr<bool>();
+  const auto gamma = static_cast<float>(kGamma);
+  for (int64_t i = 0; i < n; ++i) y[i] = term[i] ? r[i] : r[i] + next_max[i] * gamma;
+  l.policy_flat->zero_grad();
+  l.policy->regress(batch.phi, batch.action, torch::from_blob(y.data(), batch.reward.sizes()), {},
+                    loss.data(), q.data());
+  l.adam->step();
+}
+
+}  // namespace
+
+TEST_CASE("fast implementation: DQN updates through regress / max_q leave the same weights",
+          "[nets][fast]") {
+  const std::string model = GENERATE("mlp", "cheb4");
+  const int64_t population = GENERATE(1, 3);
+  CAPTURE(model, population);
+  Learner ref(model, population, NetworkImplementation::kReference);
+  Learner head(model, population, NetworkImplementation::kFast);
+  Learner pointer(model, population, NetworkImplementation::kFast);
+  std::vector<float> loss[3], q[3];
+  for (int i = 0; i < 3; ++i) {
+    loss[i].resize(population);
+    q[i].resize(population);
+  }
+  for (int step = 1; step <= 40; ++step) {
+    CAPTURE(step);
+    trainer_update(ref, loss[0], q[0]);
+    trainer_update(head, loss[1], q[1]);
+    regress_update(pointer, loss[2], q[2]);
+    CHECK(loss[0] == loss[1]);
+    CHECK(loss[0] == loss[2]);
+    CHECK(q[0] == q[2]);
+    if (step % 15 == 0) {
+      for (Learner* l : {&ref, &head, &pointer}) {
+        torch::NoGradGuard no_grad;
+        l->target_flat->data().copy_(l->policy_flat->data());
+      }
+    }
+  }
+  CHECK(same(ref.policy_flat->data(), head.policy_flat->data()));
+  CHECK(same(ref.policy_flat->data(), pointer.policy_flat->data()));
+  CHECK(same(ref.adam->exp_avg_sq(), pointer.adam->exp_avg_sq()));
 }

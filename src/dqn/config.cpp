@@ -31,10 +31,6 @@ std::string to_string(ShapingKind kind) {
   return "?";
 }
 
-std::string to_string(NetworkImplementation implementation) {
-  return implementation == NetworkImplementation::kReference ? "reference" : "fast";
-}
-
 std::string short_env_name(const std::string& env_id) {
   for (const EnvName& n : kEnvNames) {
     if (n.id == env_id) return std::string(n.short_name);

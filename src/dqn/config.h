@@ -10,12 +10,9 @@
 #include <vector>
 
 #include "nets/basis.h"
+#include "nets/implementation.h"
 
 namespace chdqn {
-
-// reference: per-layer torch::nn modules and the autograd ChebyshevLayer (the code every result
-// before config_version 2 was made with); fast: the fused implementation.
-enum class NetworkImplementation { kReference, kFast };
 
 struct NetworkConfig {
   std::string model;                        // label in run names and reports; empty: derived
@@ -28,6 +25,7 @@ struct NetworkConfig {
   bool match_chebyshev_parameters = false;  // basis none: widen the hidden layers to the
                                             //   parameter count of the Ch-DQN of `degree`
                                             //   (the mlp_wide control)
+  // reference | fast: how the network computes (nets/implementation.h), the same numbers
   NetworkImplementation implementation = NetworkImplementation::kFast;
 
   bool operator==(const NetworkConfig&) const = default;
@@ -141,7 +139,6 @@ inline constexpr int kConfigVersion = 2;
 
 std::string to_string(LossKind kind);
 std::string to_string(ShapingKind kind);
-std::string to_string(NetworkImplementation implementation);
 
 // Short env names used in run folders, from the registry's ids: CartPole-v1 -> cartpole.
 std::string short_env_name(const std::string& env_id);

@@ -19,6 +19,12 @@
 // curve does not depend on the population it ran in (tests/test_dqn.cpp). Everything around
 // the algorithm - run folders, evaluation schedule, checkpoints, progress - is in dqn/run.h;
 // the state listing, greedy evaluation and model export are in dqn/dqn_state.h.
+//
+// The network work goes through QNetwork's per-step calls - features_into (phi of one state
+// per member), greedy_actions, max_q (the targets' max) and regress (Q(s, a), loss, backward) -
+// which follow network.implementation: `fast` makes them plain loops and direct BLAS calls,
+// `reference` the per-layer torch modules and autograd; both give the same numbers bit for bit
+// (tests/test_nets.cpp).
 #pragma once
 
 #include <algorithm>
@@ -44,13 +50,9 @@ namespace chdqn {
 
 // The loss of each member's minibatch from its TD errors td = Q(s, a; theta) - y ([K, B] -> [K]):
 // the mean of td^2 (mse), or of Huber's 0.5 td^2 within delta and delta (|td| - delta / 2)
-// beyond. Written on the TD error rather than with torch::huber_loss(q, y), which saves its
-// target y for backward - and y, built under InferenceMode, cannot be saved.
+// beyond - the network's regression_loss, what regress() computes and differentiates.
 inline torch::Tensor td_loss(const torch::Tensor& td, LossKind loss, double huber_delta) {
-  if (loss == LossKind::kMse) return td.square().mean(1);
-  const torch::Tensor a = td.abs();
-  return torch::where(a <= huber_delta, 0.5 * td.square(), huber_delta * (a - 0.5 * huber_delta))
-      .mean(1);
+  return regression_loss(td, {.huber = loss == LossKind::kHuber, .huber_delta = huber_delta});
 }
 
 template <Environment Env>
@@ -67,7 +69,7 @@ class Dqn final : public Population {
   // The pieces of Algorithm 1, public for tests and `chdqn bench`.
   double epsilon() const override;
   std::vector<int64_t> act();
-  torch::Tensor td_targets(const ReplayBatch& batch);  // [K, B]
+  torch::Tensor td_targets(const ReplayBatch& batch);  // [K, B], valid until the next call
   void train_step();                                   // one gradient step of every member
   ReplayMemory& replay() { return replay_; }
   QNetwork& policy() { return policy_; }
@@ -123,8 +125,12 @@ class Dqn final : public Population {
   std::optional<FlatParameters> policy_flat_, target_flat_;
   std::optional<FlatAdam> adam_;
   ReplayMemory replay_;
-  torch::Tensor obs_batch_;  // [K, 1, D]
-  torch::Tensor phi_batch_;  // [K, 1, F]: phi of every member's current obs (what act() reads)
+  std::vector<float> obs_batch_;       // [K, D]
+  std::vector<float> phi_next_batch_;  // [K, F]: phi of obs_batch_
+  std::vector<int64_t> clamped_;       // [K]: the normaliser's clamp counts of obs_batch_
+  std::vector<float> phi_batch_;       // [K, F]: phi of every member's current obs (act() reads)
+  std::vector<int64_t> greedy_;        // [K]: greedy actions
+  std::vector<float> next_max_, y_;    // [K, B]: max_a' Q(phi(s'), a'; theta-) and the targets
   std::vector<float> step_loss_, step_q_;  // [K] of the last gradient step
   int64_t global_step_ = 0;
   int64_t gradient_updates_ = 0;
@@ -155,8 +161,11 @@ Dqn<Env>::Dqn(const RunConfig& config, const std::vector<uint64_t>& seeds)
       *policy_flat_,
       FlatAdamOptions{
           .lr = q.learning_rate, .beta1 = q.adam_beta1, .beta2 = q.adam_beta2, .eps = q.adam_eps});
-  obs_batch_ = torch::zeros({k_, 1, kObsDim});
-  phi_batch_ = torch::zeros({k_, 1, replay_.feature_dim()});
+  obs_batch_.assign(k_ * kObsDim, 0.0F);
+  phi_next_batch_.assign(k_ * replay_.feature_dim(), 0.0F);
+  clamped_.assign(k_, 0);
+  phi_batch_.assign(k_ * replay_.feature_dim(), 0.0F);
+  greedy_.assign(k_, 0);
   step_loss_.assign(k_, 0.0F);
   step_q_.assign(k_, 0.0F);
 }
@@ -192,12 +201,9 @@ std::vector<int64_t> Dqn<Env>::act() {
     }
   }
   if (std::none_of(greedy.begin(), greedy.end(), [](bool g) { return g; })) return actions;
-  torch::InferenceMode guard;
-  const torch::Tensor q = policy_->head(phi_batch_);  // [K, 1, A]
-  const int64_t a = q.size(2);
-  const float* qv = q.data_ptr<float>();
-  for (int64_t k = 0; k < k_; ++k) {  // greedy = the first argmax
-    if (greedy[k]) actions[k] = std::max_element(qv + k * a, qv + (k + 1) * a) - (qv + k * a);
+  policy_->greedy_actions(phi_batch_.data(), greedy_.data());  // the first argmax of Q
+  for (int64_t k = 0; k < k_; ++k) {
+    if (greedy[k]) actions[k] = greedy_[k];
   }
   return actions;
 }
@@ -289,11 +295,18 @@ void Dqn<Env>::step(StepObserver& observer) {
 
 template <Environment Env>
 torch::Tensor Dqn<Env>::td_targets(const ReplayBatch& batch) {
-  // No autograd bookkeeping for the target network. The result is an inference tensor, which
-  // autograd can use but never save: the loss below is written so nothing saves it.
-  torch::InferenceMode guard;
-  const torch::Tensor next_max = target_->head(batch.next_phi).amax(2);  // [K, B]
-  return torch::where(batch.terminated, batch.reward, batch.reward + config_.dqn.gamma * next_max);
+  const auto n = static_cast<std::size_t>(batch.reward.numel());
+  next_max_.resize(n);
+  y_.resize(n);
+  target_->max_q(batch.next_phi, next_max_.data());  // no autograd
+  const torch::Tensor reward = batch.reward.contiguous(), done = batch.terminated.contiguous();
+  const float* r = reward.data_ptr<float>();
+  const bool* terminated = done.data_ptr<bool>();
+  const auto gamma = static_cast<float>(config_.dqn.gamma);  // in float, as LibTorch computes it
+  for (std::size_t i = 0; i < n; ++i) {
+    y_[i] = terminated[i] ? r[i] : r[i] + gamma * next_max_[i];
+  }
+  return torch::from_blob(y_.data(), batch.reward.sizes());
 }
 
 template <Environment Env>
@@ -301,11 +314,12 @@ void Dqn<Env>::train_step() {
   const auto& q = config_.dqn;
   const ReplayBatch& batch = replay_.sample(replay_rngs_);
   const torch::Tensor y = td_targets(batch);
-  const torch::Tensor q_sa =
-      policy_->head(batch.phi).gather(2, batch.action.unsqueeze(2)).squeeze(2);  // [K, B]
-  const torch::Tensor per_member = td_loss(q_sa - y, q.loss, q.huber_delta);     // [K]
   policy_flat_->zero_grad();
-  per_member.sum().backward();
+  // Each member's mean loss l(Q(s, a; theta) - y) over its minibatch into step_loss_, its
+  // gradient into the flat buffer, mean Q(s, a) into step_q_.
+  policy_->regress(batch.phi, batch.action, y,
+                   {.huber = q.loss == LossKind::kHuber, .huber_delta = q.huber_delta},
+                   step_loss_.data(), step_q_.data());
   if (q.max_grad_norm > 0) {  // clip each member's gradient norm
     torch::NoGradGuard no_grad;
     auto& g = policy_flat_->grad();
@@ -313,9 +327,6 @@ void Dqn<Env>::train_step() {
   }
   adam_->step();
   ++gradient_updates_;
-  const torch::Tensor mean_q = q_sa.detach().mean(1);
-  std::copy_n(per_member.detach().data_ptr<float>(), k_, step_loss_.begin());
-  std::copy_n(mean_q.data_ptr<float>(), k_, step_q_.begin());
 }
 
 template <Environment Env>
@@ -327,23 +338,21 @@ void Dqn<Env>::reset(int64_t k) {
 
 template <Environment Env>
 void Dqn<Env>::compute_features(const std::vector<int64_t>& which) {
-  torch::InferenceMode guard;
-  float* obs = obs_batch_.data_ptr<float>();
+  float* obs = obs_batch_.data();
   for (const int64_t k : which) std::copy_n(agents_[k].obs.begin(), kObsDim, obs + k * kObsDim);
-  const FeatureBatch fb = policy_->features_with_stats(obs_batch_);
+  policy_->features_into(obs, phi_next_batch_.data(), clamped_.data());
   const int64_t f = replay_.feature_dim();
-  const float* src = fb.features.data_ptr<float>();
-  const int64_t* clamped = fb.clamped.data_ptr<int64_t>();
+  const float* src = phi_next_batch_.data();
   for (const int64_t k : which) {
     agents_[k].phi_next.assign(src + k * f, src + (k + 1) * f);
-    agents_[k].episode.add_clamps(clamped[k], kObsDim);
+    agents_[k].episode.add_clamps(clamped_[k], kObsDim);
   }
 }
 
 template <Environment Env>
 void Dqn<Env>::adopt_features(const std::vector<int64_t>& which) {
   const int64_t f = replay_.feature_dim();
-  float* dst = phi_batch_.data_ptr<float>();
+  float* dst = phi_batch_.data();
   for (const int64_t k : which) {
     agents_[k].phi.swap(agents_[k].phi_next);
     std::copy_n(agents_[k].phi.begin(), f, dst + k * f);

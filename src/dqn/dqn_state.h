@@ -80,7 +80,7 @@ void Dqn<Env>::visit_state(int64_t k, StateIO& io) {
     std::copy(env_state.begin(), env_state.end(), s.begin());
     m.env.set_state(s, static_cast<int>(elapsed));
     std::copy(obs.begin(), obs.end(), m.obs.begin());
-    std::copy(m.phi.begin(), m.phi.end(), phi_batch_.data_ptr<float>() + k * replay_.feature_dim());
+    std::copy(m.phi.begin(), m.phi.end(), phi_batch_.data() + k * replay_.feature_dim());
   }
 }
 

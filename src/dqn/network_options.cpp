@@ -18,7 +18,8 @@ QNetworkOptions network_options(const RunConfig& c, const EnvSpec& spec, int64_t
       .basis(c.network.basis)
       .degree(c.network.degree)
       .normalize_input(c.network.normalize_input)
-      .population(population);
+      .population(population)
+      .implementation(c.network.implementation);
   if (c.network.basis != Basis::kNone || c.network.normalize_input) {
     o.low(c.normalizer.low).high(c.normalizer.high);
   }

@@ -16,6 +16,16 @@
 // (U(-1/sqrt(fan_in), 1/sqrt(fan_in)) for weights and biases), drawn from the global torch
 // generator in reset() and, for training, re-drawn per member from that member's seed with
 // `initialize()`.
+//
+// Two implementations of the same arithmetic (options.implementation, nets/implementation.h):
+// `reference` runs the modules above op by op; `fast` runs the MLP as one fused autograd node
+// (nets/fused_mlp.h) and the feature map as plain loops (nets/feature_map.h). Every call
+// follows the switch, and both give the same numbers bit for bit (tests/test_nets.cpp). Besides
+// the tensor calls, the calls a DQN step makes, with plain buffers in and out so that the
+// fast path needs no tensor op at all: `features_into` (phi of one state per member, with the
+// clamp count), `greedy_actions` (acting), `max_q` (TD targets) and `regress` (loss and
+// backward of the gradient step). The parameters, their layout and initialisation are the same
+// in both.
 #pragma once
 
 #include <cstdint>
@@ -31,7 +41,10 @@
 
 #include "nets/basis.h"
 #include "nets/batched_linear.h"
+#include "nets/feature_map.h"
 #include "nets/features.h"
+#include "nets/fused_mlp.h"
+#include "nets/implementation.h"
 
 namespace chdqn {
 
@@ -47,7 +60,20 @@ struct QNetworkOptions {
   TORCH_ARG(std::vector<double>, high);      //   normalize_input false)
   TORCH_ARG(bool, normalize_input) = false;  // basis none only: feed the normalised state
   TORCH_ARG(int64_t, population) = 1;        // K
+  TORCH_ARG(NetworkImplementation, implementation) = NetworkImplementation::kReference;
 };
+
+// The loss a regression step fits Q(s, a) to its targets with.
+struct RegressionLoss {
+  bool huber = false;        // false: squared error (y - Q)^2; true: Huber with threshold delta
+  double huber_delta = 1.0;  // > 0
+};
+
+// Each member's mean loss from its TD errors td = Q(s, a) - y ([K, B] -> [K]): the mean of td^2,
+// or of Huber's 0.5 td^2 within delta and delta (|td| - delta / 2) beyond. Written on the TD
+// error rather than with torch::huber_loss(q, y), which saves its target y for backward (and a
+// y built under InferenceMode cannot be saved). The reference regress() differentiates it.
+torch::Tensor regression_loss(const torch::Tensor& td, const RegressionLoss& loss);
 
 // What one call of `features_with_stats` returns.
 struct FeatureBatch {
@@ -69,6 +95,28 @@ class QNetworkImpl : public torch::nn::Cloneable<QNetworkImpl> {
   FeatureBatch features_with_stats(const torch::Tensor& obs);
   torch::Tensor head(const torch::Tensor& features);
 
+  // One state per member, obs [K, D] row-major -> phi [K, F]; clamped[k] (if non-null) receives
+  // how many of member k's D entries the normaliser clamped: features_with_stats' numbers
+  // (the fast implementation: FeatureMap's loops, no tensor).
+  void features_into(const float* obs, float* phi, int64_t* clamped = nullptr);
+  // Member k's greedy action (the first argmax of Q, as std::max_element) for its one state
+  // phi[k * F, (k + 1) * F); q (if non-null) receives the Q-values [K, A]. No autograd is
+  // recorded. head()'s Q-values (the fast implementation: its BLAS calls, no tensor).
+  void greedy_actions(const float* phi, int64_t* actions, float* q = nullptr);
+
+  // The network work of one DQN gradient step, both implementations (the reference through
+  // autograd, the fast one in one call without it): for every member k,
+  //   loss[k] = mean over b of l(Q_k(phi[k, b])[action[k, b]] - target[k, b])
+  // and the gradient of sum_k loss[k] added into the parameters' .grad() (zero them first),
+  // exactly what head(phi).gather(2, action.unsqueeze(2)).squeeze(2) -> td = q_sa - y ->
+  // td.square() (or Huber: where(|td| <= delta, 0.5 td^2, delta (|td| - delta / 2))) ->
+  // .mean(1) -> .sum().backward() computes (the reference runs just that); mean_q[k]
+  // receives mean over b of Q(s, a). phi [K, B, F], action [K, B] int64, target [K, B] float.
+  void regress(const torch::Tensor& phi, const torch::Tensor& action, const torch::Tensor& target,
+               const RegressionLoss& loss_kind, float* loss, float* mean_q);
+  // out[k * B + b] = max over a of Q_k(phi[k, b])[a], no autograd: head(phi).amax(2).
+  void max_q(const torch::Tensor& phi, float* out);
+
   int64_t feature_dim() const { return feature_dim_; }
   bool uses_normalizer() const { return !normalizer_.is_empty(); }
   // Trainable parameters of one member (sum of numel / K).
@@ -78,12 +126,19 @@ class QNetworkImpl : public torch::nn::Cloneable<QNetworkImpl> {
 
  private:
   torch::Tensor basis(const torch::Tensor& z);  // the basis expansion of normalised input
+  // The layers' weights and biases, read at each call: Cloneable::clone() replaces the
+  // layers' parameter tensors after reset(), so they cannot be cached.
+  void layer_parameters(std::vector<torch::Tensor>& weights,
+                        std::vector<torch::Tensor>& biases) const;
 
   InputNormalizer normalizer_{nullptr};
   ChebyshevLayer chebyshev_{nullptr};
   FourierLayer fourier_{nullptr};
   CoupledFourierLayer coupled_fourier_{nullptr};
   std::vector<BatchedLinear> layers_;
+  FeatureMap feature_map_;
+  std::vector<float> q_scratch_;  // greedy_actions' Q-values
+  FusedMlpScratch mlp_scratch_;   // the fast path's activations and gradients
   int64_t feature_dim_ = 0;
 };
 TORCH_MODULE(QNetwork);
