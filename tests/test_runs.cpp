@@ -192,9 +192,10 @@ TEST_CASE(
   CHECK(summary_of(run).at("status") == "completed");
 }
 
-TEST_CASE("DirLock: one holder per folder, even within a process; the holder's pid for the "
-          "refused; a removed lock file is made anew",
-          "[runs][lock]") {
+TEST_CASE(
+    "DirLock: one holder per folder, even within a process; the holder's pid for the "
+    "refused; a removed lock file is made anew",
+    "[runs][lock]") {
   test::TempDir tmp;
   const fs::path dir = tmp.path() / "a/b";
   std::string holder;
@@ -607,7 +608,8 @@ TEST_CASE("the Huber loss on the TD error equals torch::huber_loss, values and g
           "[runs][huber]") {
   // Dqn::train_step builds the TD targets under InferenceMode (no autograd bookkeeping for the
   // target network); torch::huber_loss saves its target for backward, which an inference
-  // tensor cannot be. td_loss() computes Huber on the TD error instead: the same function.
+  // tensor cannot be. regression_loss() (what regress differentiates) computes Huber on the TD
+  // error instead: the same function.
   const double delta = GENERATE(1.0, 0.3);
   torch::manual_seed(3);
   const int64_t k = 3, b = 64;
@@ -618,7 +620,7 @@ TEST_CASE("the Huber loss on the TD error equals torch::huber_loss, values and g
     y = torch::randn({k, b}) * 2;
   }
   const torch::Tensor q = q0.clone().requires_grad_(true);
-  const torch::Tensor per_member = td_loss(q - y, LossKind::kHuber, delta);
+  const torch::Tensor per_member = regression_loss(q - y, {.huber = true, .huber_delta = delta});
   per_member.sum().backward();
 
   const torch::Tensor qr = q0.clone().requires_grad_(true);
@@ -633,7 +635,8 @@ TEST_CASE("the Huber loss on the TD error equals torch::huber_loss, values and g
   CHECK(((q0 - y).abs() > delta).any().item<bool>());
   CHECK(((q0 - y).abs() < delta).any().item<bool>());
   // MSE for reference: the mean squared TD error.
-  CHECK(torch::allclose(td_loss(q0 - y, LossKind::kMse, delta), (q0 - y).square().mean(1)));
+  CHECK(torch::allclose(regression_loss(q0 - y, {.huber = false, .huber_delta = delta}),
+                        (q0 - y).square().mean(1)));
 }
 
 TEST_CASE("FlatAdam computes exactly what torch::optim::Adam does for a population of 3",

@@ -184,10 +184,13 @@ std::vector<std::string> migrate(YAML::Node& root, int version, const TreeSource
   if (version == 1) {
     const auto notes = migrate_v1(root, src);
     warnings.push_back(fmt::format(
-        "{}: no config_version: read as version 1 and migrated to version {} ({}); add "
+        "{}: no config_version: read as version 1 and migrated to version {}{}; add "
         "`config_version: {}` to a file you edit, or get the migrated file from `chdqn config "
         "resolve --config {}` (docs/configuration.md, \"Versions\")",
-        src.file, kConfigVersion, fmt::join(notes, "; "), kConfigVersion, src.file));
+        src.file, kConfigVersion,
+        notes.empty() ? std::string(" (nothing to change)")
+                      : fmt::format(" ({})", fmt::join(notes, "; ")),
+        kConfigVersion, src.file));
   }
   root["config_version"] = kConfigVersion;
   return warnings;

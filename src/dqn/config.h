@@ -140,6 +140,20 @@ inline constexpr int kConfigVersion = 2;
 std::string to_string(LossKind kind);
 std::string to_string(ShapingKind kind);
 
+// The shaping term added to a training reward for a step from height h_before to h_after.
+inline double shaping_bonus(const RewardShapingConfig& s, double gamma, double h_before,
+                            double h_after, bool terminated) {
+  switch (s.kind) {
+    case ShapingKind::kNone:
+      return 0.0;
+    case ShapingKind::kHeightBonus:  // the paper's Acrobot bonus
+      return s.coef * h_after;
+    case ShapingKind::kPotential:  // F = gamma Phi(s') - Phi(s), Phi(terminal) = 0 (Ng et al.)
+      return gamma * (terminated ? 0.0 : s.coef * h_after) - s.coef * h_before;
+  }
+  return 0.0;
+}
+
 // Short env names used in run folders, from the registry's ids: CartPole-v1 -> cartpole.
 std::string short_env_name(const std::string& env_id);
 

@@ -20,11 +20,9 @@
 // the algorithm - run folders, evaluation schedule, checkpoints, progress - is in dqn/run.h;
 // the state listing, greedy evaluation and model export are in dqn/dqn_state.h.
 //
-// The network work goes through QNetwork's per-step calls - features_into (phi of one state
-// per member), greedy_actions, max_q (the targets' max) and regress (Q(s, a), loss, backward) -
-// which follow network.implementation: `fast` makes them plain loops and direct BLAS calls,
-// `reference` the per-layer torch modules and autograd; both give the same numbers bit for bit
-// (tests/test_nets.cpp).
+// The network work is four per-step calls - features_into, greedy_actions, max_q (the targets'
+// max), regress (Q(s, a), loss, backward) - that follow network.implementation (`fast`: plain
+// loops and direct BLAS calls; `reference`: the torch modules and autograd; bit-identical).
 #pragma once
 
 #include <algorithm>
@@ -47,13 +45,6 @@
 #include "nets/q_network.h"
 
 namespace chdqn {
-
-// The loss of each member's minibatch from its TD errors td = Q(s, a; theta) - y ([K, B] -> [K]):
-// the mean of td^2 (mse), or of Huber's 0.5 td^2 within delta and delta (|td| - delta / 2)
-// beyond - the network's regression_loss, what regress() computes and differentiates.
-inline torch::Tensor td_loss(const torch::Tensor& td, LossKind loss, double huber_delta) {
-  return regression_loss(td, {.huber = loss == LossKind::kHuber, .huber_delta = huber_delta});
-}
 
 template <Environment Env>
 class Dqn final : public Population {
@@ -109,7 +100,6 @@ class Dqn final : public Population {
       return Env{};
     }
   }
-  double shaping(double height_before, double height_after, bool terminated) const;
   void reset(int64_t k);
   // phi of the given members' obs into their phi_next (elementwise: a member gets the same
   // numbers as if computed alone), with the normaliser's clamp counts.
@@ -209,20 +199,6 @@ std::vector<int64_t> Dqn<Env>::act() {
 }
 
 template <Environment Env>
-double Dqn<Env>::shaping(double h_before, double h_after, bool terminated) const {
-  const auto& s = config_.reward_shaping;
-  switch (s.kind) {
-    case ShapingKind::kNone:
-      return 0.0;
-    case ShapingKind::kHeightBonus:  // the paper's Acrobot bonus
-      return s.coef * h_after;
-    case ShapingKind::kPotential:  // F = gamma Phi(s') - Phi(s), Phi(terminal) = 0 (Ng et al.)
-      return config_.dqn.gamma * (terminated ? 0.0 : s.coef * h_after) - s.coef * h_before;
-  }
-  return 0.0;
-}
-
-template <Environment Env>
 void Dqn<Env>::step(StepObserver& observer) {
   const std::vector<int64_t> actions = act();
   std::vector<StepOf<Env>> results(k_);
@@ -240,7 +216,8 @@ void Dqn<Env>::step(StepObserver& observer) {
     double bonus = 0.0;
     if constexpr (HasHeight<Env>) {
       const double h_after = m.env.height();
-      bonus = shaping(m.height, h_after, r.terminated);
+      bonus =
+          shaping_bonus(config_.reward_shaping, config_.dqn.gamma, m.height, h_after, r.terminated);
       m.height = h_after;
     }
     const double train_reward = r.reward + bonus;

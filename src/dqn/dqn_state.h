@@ -88,8 +88,8 @@ void Dqn<Env>::visit_state(int64_t k, StateIO& io) {
 // them all (a member's Q-values do not depend on the other rows of the batch), each member on
 // its own evaluation environment with resets from its own stream, episode after episode.
 template <Environment Env>
-std::vector<std::vector<double>> Dqn<Env>::evaluate(const std::vector<int64_t>& which,
-                                                    int episodes, std::vector<Rng*> rngs) {
+std::vector<std::vector<double>> Dqn<Env>::evaluate(const std::vector<int64_t>& which, int episodes,
+                                                    std::vector<Rng*> rngs) {
   torch::InferenceMode guard;
   const auto n = which.size();
   std::vector<std::vector<double>> returns(n);
@@ -100,7 +100,8 @@ std::vector<std::vector<double>> Dqn<Env>::evaluate(const std::vector<int64_t>& 
   std::size_t running = episodes > 0 ? n : 0;
   while (running > 0) {
     float* o = obs_in.data_ptr<float>();
-    for (std::size_t i = 0; i < n; ++i) std::copy_n(obs[i].begin(), kObsDim, o + which[i] * kObsDim);
+    for (std::size_t i = 0; i < n; ++i)
+      std::copy_n(obs[i].begin(), kObsDim, o + which[i] * kObsDim);
     const torch::Tensor q = policy_->head(policy_->features(obs_in));  // [K, 1, A]
     const int64_t a = q.size(2);
     const float* qv = q.data_ptr<float>();

@@ -170,7 +170,8 @@ void PopulationRun::after_step() {
     const auto& ev = m.config().evaluation;
     if (!m.finished && ev.episodes > 0 && ev.every_steps > 0 && step % ev.every_steps == 0) {
       due.push_back(k);
-      point_rngs.push_back(Rng::substream(m.config().seed, Stream::kEvalPoint, step / ev.every_steps));
+      point_rngs.push_back(
+          Rng::substream(m.config().seed, Stream::kEvalPoint, step / ev.every_steps));
     }
   }
   if (!due.empty()) {
