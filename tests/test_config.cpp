@@ -511,9 +511,16 @@ TEST_CASE("every committed config.yaml and job.yaml loads, migrated, to the same
   const auto files = committed_configs();
   CHECK(files.size() >= 300);
   std::set<std::string> labels;
+  int version_1 = 0;
   for (const fs::path& f : files) {
     CAPTURE(f.string());
     const LoadedConfig loaded = read_run_config(f.string(), {});
+    if (loaded.file_version == 2) {  // the v2 study's: read without a word, resolved as written
+      CHECK(loaded.warnings.empty());
+      CHECK(to_yaml(loaded.config) == test::slurp(f));
+      continue;
+    }
+    ++version_1;
     CHECK(loaded.file_version == 1);
     REQUIRE(loaded.warnings.size() == 1);
     CHECK_THAT(loaded.warnings[0], Catch::Contains("migrated to version 2"));
@@ -521,11 +528,16 @@ TEST_CASE("every committed config.yaml and job.yaml loads, migrated, to the same
     labels.insert(loaded.config.network.model);
     // The resolved YAML is the committed file plus the version-2 keys (the old spelling of
     // match_chebyshev_parameters aside).
-    const std::vector<std::string> changed = {
-        "config_version:",        "  implementation:", "  match_parameters_of_degree:",
-        "  match_chebyshev_parameters:", "  every_steps:", "pendulum:", "  torque_levels:"};
+    const std::vector<std::string> changed = {"config_version:",
+                                              "  implementation:",
+                                              "  match_parameters_of_degree:",
+                                              "  match_chebyshev_parameters:",
+                                              "  every_steps:",
+                                              "pendulum:",
+                                              "  torque_levels:"};
     CHECK(without_lines(to_yaml(loaded.config), changed) == without_lines(test::slurp(f), changed));
   }
+  CHECK(version_1 >= 300);  // results/paper, paper10, ablations
   CHECK(labels == std::set<std::string>{"cheb", "cheb4", "cheb6", "cheb8", "fourier",
                                         "fourier_coupled", "mlp", "mlp_norm", "mlp_wide"});
 }
