@@ -73,12 +73,12 @@ int64_t parse_size(const std::string& text) {
     used = 0;
   }
   const std::string unit = text.substr(used);
-  const double scale = unit.empty() || unit == "M" || unit == "MB"   ? 1024.0 * 1024
-                       : unit == "G" || unit == "GB"                 ? 1024.0 * 1024 * 1024
-                       : unit == "T" || unit == "TB"                 ? 1024.0 * 1024 * 1024 * 1024
-                       : unit == "K" || unit == "KB"                 ? 1024.0
-                       : unit == "B"                                 ? 1.0
-                                                                     : -1.0;
+  const double scale = unit.empty() || unit == "M" || unit == "MB" ? 1024.0 * 1024
+                       : unit == "G" || unit == "GB"               ? 1024.0 * 1024 * 1024
+                       : unit == "T" || unit == "TB"               ? 1024.0 * 1024 * 1024 * 1024
+                       : unit == "K" || unit == "KB"               ? 1024.0
+                       : unit == "B"                               ? 1.0
+                                                                   : -1.0;
   if (used == 0 || scale < 0 || !(v > 0)) {
     throw ConfigError("--mem-per-job",
                       fmt::format("'{}' is not a size like 4G, 4000M or 512 (MB)", text));
@@ -113,12 +113,11 @@ int run_plan(SweepArgs a) {
         dirs.push_back(r.run_dir);
         statuses.push_back(to_string(r.status));
       }
-      t.rows.push_back({job.id, job.status(), job.env, job.model,
-                        fmt::format("{}", fmt::join(seeds, ",")), std::to_string(job.est_steps),
-                        job.config_path, fmt::format("{}", fmt::join(dirs, ",")),
-                        fmt::format("{}", fmt::join(statuses, ",")),
-                        std::to_string(job.budget_episodes), std::to_string(job.est_memory),
-                        fmt::format("{:.1f}", job.est_seconds)});
+      t.rows.push_back(
+          {job.id, job.status(), job.env, job.model, fmt::format("{}", fmt::join(seeds, ",")),
+           std::to_string(job.est_steps), job.config_path, fmt::format("{}", fmt::join(dirs, ",")),
+           fmt::format("{}", fmt::join(statuses, ",")), std::to_string(job.budget_episodes),
+           std::to_string(job.est_memory), fmt::format("{:.1f}", job.est_seconds)});
     }
     fmt::print("{}", format_plan(t));
   } else {
@@ -164,13 +163,15 @@ int run_eta(const SweepArgs& a) {
 }  // namespace
 
 Command add_sweep_command(CLI::App& app) {
-  auto* cmd = app.add_subcommand("sweep", "Plan and follow sweeps (experiments/run_sweep.sh runs them)");
+  auto* cmd =
+      app.add_subcommand("sweep", "Plan and follow sweeps (experiments/run_sweep.sh runs them)");
   cmd->require_subcommand(1);
   auto a = std::make_shared<SweepArgs>();
   auto* plan = cmd->add_subcommand("plan", "Expand a sweep file into jobs");
   plan->add_option("sweep", a->file, "sweep YAML (experiments/sweeps/*.yaml)")->required();
   plan->add_option("--out", a->options.out, "results root (default: results)");
-  plan->add_option("--seeds", a->seeds, "instead of the file's seeds: a count K (0..K-1) or a list (0-29)");
+  plan->add_option("--seeds", a->seeds,
+                   "instead of the file's seeds: a count K (0..K-1) or a list (0-29)");
   plan->add_option("--envs", a->envs, "only these env labels (comma-separated)");
   plan->add_option("--models", a->models, "only these model labels (comma-separated)");
   plan->add_flag("--quick", a->options.quick, "apply the sweep's quick preset (<name>-quick)");

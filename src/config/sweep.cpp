@@ -269,6 +269,13 @@ SweepPlan expand_sweep(const std::string& path, const SweepOptions& opt) {
       throw ConfigError("--models", fmt::format("'{}' is not a model of {}", f, path));
   }
 
+  // "env/model"; of_this_sweep: an env and a model this sweep declares.
+  const auto is_cell = [&](const std::string& cell, bool of_this_sweep) {
+    const auto slash = cell.find('/');
+    if (slash == std::string::npos || slash == 0 || slash + 1 == cell.size()) return false;
+    return !of_this_sweep || (envs[cell.substr(0, slash)] && models[cell.substr(slash + 1)]);
+  };
+
   // skip: [env/model, ...] - cells of the envs x models cross that are not run.
   std::vector<std::string> skip;
   if (const YAML::Node sk = root["skip"]; sk && !sk.IsNull()) {
@@ -276,9 +283,7 @@ SweepPlan expand_sweep(const std::string& path, const SweepOptions& opt) {
       throw ConfigError("skip", "expected a list of env/model", path, line_of(sk));
     for (const auto& item : sk) {
       const auto cell = scalar(item, "skip", "env/model", path);
-      const auto slash = cell.find('/');
-      if (slash == std::string::npos || !envs[cell.substr(0, slash)] ||
-          !models[cell.substr(slash + 1)]) {
+      if (!is_cell(cell, true)) {
         throw ConfigError(
             "skip", fmt::format("'{}' is not env/model of this sweep's envs and models", cell),
             path, line_of(item));
@@ -293,9 +298,7 @@ SweepPlan expand_sweep(const std::string& path, const SweepOptions& opt) {
     const bool inline_cells = cells_file == path;
     for (const auto& entry : cells) {
       const auto cell = entry.first.Scalar();
-      const auto slash = cell.find('/');
-      if (slash == std::string::npos || slash == 0 || slash + 1 == cell.size() ||
-          (inline_cells && (!envs[cell.substr(0, slash)] || !models[cell.substr(slash + 1)]))) {
+      if (!is_cell(cell, inline_cells)) {
         throw ConfigError("cell_overrides",
                           fmt::format("'{}' is not env/model{}", cell,
                                       inline_cells ? " of this sweep's envs and models" : ""),

@@ -26,8 +26,8 @@
 namespace chdqn {
 
 struct SweepRun {
-  RunConfig config;     // resolved, with its seed
-  std::string run_dir;  // <out>/<name>/<env>/<model>[/<grid>]/seed<k>
+  RunConfig config;                        // resolved, with its seed
+  std::string run_dir;                     // <out>/<name>/<env>/<model>[/<grid>]/seed<k>
   RunStatus status = RunStatus::kPending;  // read_run_status (dqn/run_status.h)
 };
 
@@ -57,10 +57,10 @@ struct SweepPlan {
 struct SweepOptions {
   std::string out = "results";
   std::optional<std::vector<uint64_t>> seeds;  // --seeds: instead of the file's seeds
-  std::vector<std::string> envs;    // --envs: only these env labels
-  std::vector<std::string> models;  // --models: only these model labels
-  bool quick = false;               // apply the quick preset; results under <name>-quick
-  int pack = 0;                     // at most this many seeds per job (0: all seeds of a cell)
+  std::vector<std::string> envs;               // --envs: only these env labels
+  std::vector<std::string> models;             // --models: only these model labels
+  bool quick = false;                          // apply the quick preset; results under <name>-quick
+  int pack = 0;  // at most this many seeds per job (0: all seeds of a cell)
   std::optional<int64_t> memory_per_job;  // bytes a job may use: populations are split to fit
 };
 

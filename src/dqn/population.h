@@ -93,8 +93,8 @@ class Population {
 
   // Greedy (epsilon = 0) returns of `episodes` evaluation episodes of each of the members
   // `which`, on environments of their own; member which[i]'s resets come from *rngs[i].
-  virtual std::vector<std::vector<double>> evaluate(const std::vector<int64_t>& which,
-                                                    int episodes, std::vector<Rng*> rngs) = 0;
+  virtual std::vector<std::vector<double>> evaluate(const std::vector<int64_t>& which, int episodes,
+                                                    std::vector<Rng*> rngs) = 0;
   // Member k's policy as a standalone (K = 1) QNetwork, torch::save-d to `file`.
   virtual void save_model(int64_t k, const std::filesystem::path& file) = 0;
   // Member k's resumable state (dqn/checkpoint.h); global_step is restored with it.
