@@ -62,9 +62,14 @@ if [ "$backend" = local ] && [ ${#slurm_args[@]} -gt 0 ]; then
 fi
 
 # 1. Dependencies and build (no-op when up to date).
-# CHDQN_BIN=/path/to/chdqn runs a fixed binary instead (e.g. a copy, so rebuilding build/
-# during a long sweep cannot change the code its remaining jobs run).
-scripts/setup.sh >/dev/null || { echo "run_sweep.sh: setup/build failed (run scripts/setup.sh)" >&2; exit 1; }
+# CHDQN_BIN=/path/to/chdqn runs that fixed binary as it is, with no setup and no build (e.g. a
+# copy, so rebuilding build/ during a long sweep cannot change the code its remaining jobs run;
+# the tests use it so that a sweep test never relinks the binary other tests are running).
+if [ -n "${CHDQN_BIN:-}" ]; then
+  [ -x "$CHDQN_BIN" ] || die "CHDQN_BIN=$CHDQN_BIN is not an executable file"
+else
+  scripts/setup.sh >/dev/null || { echo "run_sweep.sh: setup/build failed (run scripts/setup.sh)" >&2; exit 1; }
+fi
 chdqn=${CHDQN_BIN:-build/chdqn}
 
 # 2. Plan: checked completely before anything is written.

@@ -59,7 +59,11 @@ add_test(NAME sweep.tiny COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sweep_test.sh tiny)
 add_test(NAME sweep.quick COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sweep_test.sh quick)
 add_test(NAME sweep.runner COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sweep_runner_test.sh)
 add_test(NAME sweep.v2_pipeline COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/v2_pipeline_test.sh)
+# CHDQN_BIN: the sweep tests run the binary ctest was built with and never rebuild it (a
+# rebuild would relink build/chdqn-torch while other test groups are running it).
 set_tests_properties(sweep.tiny sweep.quick sweep.runner sweep.v2_pipeline
-                     PROPERTIES RESOURCE_LOCK sweep TIMEOUT 600)
+                     PROPERTIES RESOURCE_LOCK sweep TIMEOUT 600
+                                ENVIRONMENT "CHDQN_BIN=${CMAKE_BINARY_DIR}/chdqn")
 add_test(NAME slurm COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm_test.sh)
-set_tests_properties(slurm PROPERTIES RESOURCE_LOCK sweep TIMEOUT 900 SKIP_RETURN_CODE 77)
+set_tests_properties(slurm PROPERTIES RESOURCE_LOCK sweep TIMEOUT 900 SKIP_RETURN_CODE 77
+                                       ENVIRONMENT "CHDQN_BIN=${CMAKE_BINARY_DIR}/chdqn")
