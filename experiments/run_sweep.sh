@@ -15,7 +15,8 @@
 # One runner per sweep folder: a second one is refused (exit 2) while the first runs.
 # Exit status: 0 every job completed; 1 a job failed (named, with its log; the others go on)
 # or the report failed; 2 bad input (nothing written); 3 a job was interrupted (rerun to resume).
-# Output: <out>/<sweep>/<env>/<model>/seed<k>/, <out>/<sweep>/plan.tsv, <out>/<sweep>/report/.
+# Output: <out>/<sweep>/<env>/<model>/seed<k>/, <out>/<sweep>/plan.tsv, <out>/<sweep>/report/,
+# <out>/<sweep>/sessions.tsv (one line per runner session: start, end, wall time, jobs done).
 set -uo pipefail
 # The whole script is one function, read completely before it runs, so editing this file
 # while a sweep is running cannot change what the running sweep does.
@@ -181,6 +182,15 @@ summary="sweep $(basename "$root"): $((done_count - already)) of ${#todo[@]} job
 [ ${#interrupted[@]} -gt 0 ] && summary="$summary, ${#interrupted[@]} interrupted"
 [ "$not_run" -gt 0 ] && summary="$summary, $not_run not started"
 echo "$summary"
+# The sweep's compute record, one line per runner session (scripts/study_compute.py reads it):
+# wall time here, core time from the runs' summary.json.
+history="$root/sessions.tsv"
+[ -s "$history" ] || printf 'started_utc\tended_utc\twall_s\tslots\tcompleted\tfailed\tinterrupted\tnot_started\tchdqn\tcpu\n' > "$history"
+printf '%s\t%s\t%d\t%d\t%d\t%d\t%d\t%d\t%s\t%s\n' "$(date -u -d "@$start" +%Y-%m-%dT%H:%M:%SZ)" \
+  "$(date -u +%Y-%m-%dT%H:%M:%SZ)" "$elapsed" "$jobs" $((done_count - already)) "${#failed[@]}" \
+  "${#interrupted[@]}" "$not_run" "$("$chdqn" --version 2>/dev/null | tr '\t' ' ')" \
+  "$(nproc) x $(sed -n 's/^model name[[:space:]]*: //p' /proc/cpuinfo | head -1 | tr '\t' ' ')" >> "$history" \
+  || echo "run_sweep.sh: cannot append to $history" >&2
 
 # 4. Figures and tables (also for a partial sweep: the report lists what is missing).
 status=0

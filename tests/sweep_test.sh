@@ -29,6 +29,11 @@ experiments/run_sweep.sh tests/data/sweeps/tiny.yaml --out "$out" --no-report > 
 grep -q "4 jobs\|2 jobs" "$out/log1.txt" || { cat "$out/log1.txt"; fail "unexpected plan"; }
 experiments/run_sweep.sh tests/data/sweeps/tiny.yaml --out "$out" --no-report > "$out/log2.txt" 2>&1 || fail "rerun exited $?"
 grep -q "2 already done, 0 to run" "$out/log2.txt" || { cat "$out/log2.txt"; fail "rerun did not skip completed runs"; }
+# Each runner session adds one line to sessions.tsv; scripts/study_compute.py reads them.
+awk -F'\t' 'NR == 1 && $3 != "wall_s" { exit 1 } NR == 2 && $5 != 2 { exit 1 } NR == 3 && $5 != 0 { exit 1 }
+             END { exit NR != 3 }' "$out/tiny/sessions.tsv" || { cat "$out/tiny/sessions.tsv"; fail "sessions.tsv: expected a header and two sessions (2 jobs, then 0)"; }
+/usr/bin/python3 scripts/study_compute.py "$out/tiny" > "$out/compute.md" || fail "study_compute.py exited $?"
+grep -q "^| tiny | 2/2 | 4 | 2 |" "$out/compute.md" || { cat "$out/compute.md"; fail "study_compute.py: unexpected table"; }
 
 # A failing job: a corrupt checkpoint in one run folder of a fresh sweep.
 rm -rf "$out/tiny"

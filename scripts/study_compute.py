@@ -1,0 +1,190 @@
+#!/usr/bin/python3
+"""A study's measured compute: wall time, core time, agent-steps, and the Python-equivalent time.
+
+    /usr/bin/python3 scripts/study_compute.py results/v2_tune results/v2 results/v2_shaping
+                                              [--python-sps 1980] [--out FILE.md]
+
+For each sweep folder (one with a plan.tsv):
+  * wall time: the sum of its runner sessions' wall times (<sweep>/sessions.tsv, one line per
+    `experiments/run_sweep.sh` session; experiments/run_sweep.sh writes it);
+  * core time: every job is one `chdqn train` process on one core, so its core time is its
+    population's training wall time (`wall_s` of its runs' summary.json, accumulated across
+    resumes); summed over jobs. Work redone after an interruption (the steps since the last
+    checkpoint) and process start-up are not in it;
+  * packing: core time / (slots x wall time) - 1.0 means every slot was busy all the time;
+  * agent-steps: the runs' env_steps summed (one gradient step per env step after
+    learning_starts in every config of the study);
+  * with --python-sps S: the time the Python+PyTorch reference would take for the same
+    agent-steps at S steps/s per process, two processes on two cores (agent-steps / (2 S)), and
+    the whole-study ratio against the measured wall time.
+
+Exit 2 if a folder has no plan.tsv or no sessions.tsv, or a job that the plan lists as done has
+a run without a readable summary.json.
+"""
+
+import argparse
+import csv
+import json
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import chdqn_results as cr  # noqa: E402
+
+SESSION_COLUMNS = ("started_utc", "ended_utc", "wall_s", "slots", "completed", "failed",
+                   "interrupted", "not_started", "chdqn", "cpu")
+
+
+class InputError(Exception):
+    pass
+
+
+def _plan_jobs(root):
+    """[(job, status, [run folder])] from root/plan.tsv, run folders as paths under root."""
+    path = os.path.join(root, "plan.tsv")
+    if not os.path.exists(path):
+        raise InputError(f"{path}: no such file (not a sweep folder)")
+    with open(path, encoding="utf-8") as f:
+        lines = f.read().splitlines()
+    plan_root = None
+    rows = []
+    for line in lines:
+        if line.startswith("# sweep "):
+            parts = line.split(" ", 3)
+            plan_root = parts[3] if len(parts) == 4 else None
+        elif line and not line.startswith("#"):
+            rows.append(line.split("\t"))
+    if not rows:
+        raise InputError(f"{path}: no header line")
+    header, jobs = rows[0], []
+    for n, r in enumerate(rows[1:], start=2):
+        if len(r) != len(header):
+            raise InputError(f"{path}: line {n}: {len(r)} columns, the header has {len(header)}")
+        d = dict(zip(header, r))
+        dirs = [os.path.join(root, os.path.relpath(p, plan_root) if plan_root else p)
+                for p in cr.split_run_dirs(d["run_dirs"])]
+        jobs.append((d["job"], d["status"], dirs))
+    return jobs
+
+
+def read_sessions(root):
+    """[session dict] from root/sessions.tsv (wall_s, slots, completed ... as ints)."""
+    path = os.path.join(root, "sessions.tsv")
+    if not os.path.exists(path):
+        raise InputError(f"{path}: no such file (experiments/run_sweep.sh writes one line per "
+                         "session)")
+    with open(path, encoding="utf-8", newline="") as f:
+        rows = list(csv.reader(f, delimiter="\t"))
+    if not rows or tuple(rows[0]) != SESSION_COLUMNS:
+        raise InputError(f"{path}: line 1: header is not {chr(9).join(SESSION_COLUMNS)}")
+    out = []
+    for n, r in enumerate(rows[1:], start=2):
+        if len(r) != len(SESSION_COLUMNS):
+            raise InputError(f"{path}: line {n}: {len(r)} columns, expected {len(SESSION_COLUMNS)}")
+        d = dict(zip(SESSION_COLUMNS, r))
+        for k in ("wall_s", "slots", "completed", "failed", "interrupted", "not_started"):
+            try:
+                d[k] = int(d[k])
+            except ValueError:
+                raise InputError(f"{path}: line {n}: {k} '{d[k]}' is not an integer") from None
+        out.append(d)
+    return out
+
+
+def sweep_compute(root):
+    """The compute of one sweep folder, as a dict (see the module docstring)."""
+    jobs = _plan_jobs(root)
+    sessions = read_sessions(root)
+    core_s = agent_steps = 0.0
+    runs = done_jobs = 0
+    for job, status, dirs in jobs:
+        walls = []
+        for d in dirs:
+            path = os.path.join(d, "summary.json")
+            try:
+                with open(path, encoding="utf-8") as f:
+                    s = json.load(f)
+            except FileNotFoundError:
+                if status == "done":
+                    raise InputError(f"{path}: missing, but plan.tsv lists job {job} as done") from None
+                continue
+            except json.JSONDecodeError as e:
+                raise InputError(f"{path}: not JSON ({e})") from None
+            walls.append(float(s["wall_s"]))
+            agent_steps += int(s["env_steps"])
+            runs += 1
+        if walls:
+            core_s += max(walls)   # one population = one process: its members share wall_s
+        done_jobs += status == "done"
+    wall_s = sum(x["wall_s"] for x in sessions)
+    slots = max((x["slots"] for x in sessions), default=0)
+    return {
+        "sweep": os.path.basename(os.path.normpath(root)),
+        "jobs": len(jobs), "jobs_done": done_jobs, "runs": runs,
+        "sessions": len(sessions), "wall_s": wall_s, "core_s": core_s, "slots": slots,
+        "packing": core_s / (slots * wall_s) if slots and wall_s else float("nan"),
+        "agent_steps": agent_steps,
+        "binaries": sorted({x["chdqn"] for x in sessions}),
+        "cpus": sorted({x["cpu"] for x in sessions}),
+    }
+
+
+def _hours(s):
+    return f"{s / 3600:.2f} h"
+
+
+def table(rows, python_sps=None):
+    head = ["sweep", "jobs done", "runs", "sessions", "wall time", "core time", "packing",
+            "agent-steps"]
+    if python_sps:
+        head += [f"Python wall (2 x {python_sps:g} SPS)", "ratio"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    total = {"jobs": 0, "jobs_done": 0, "runs": 0, "sessions": 0, "wall_s": 0, "core_s": 0.0,
+             "agent_steps": 0.0}
+    for r in rows:
+        for k in total:
+            total[k] += r[k]
+    slots = max(r["slots"] for r in rows)
+    total["packing"] = total["core_s"] / (slots * total["wall_s"]) if total["wall_s"] else float("nan")
+    for name, r in [(r["sweep"], r) for r in rows] + ([("**study**", total)] if len(rows) > 1 else []):
+        cells = [name, f"{r['jobs_done']}/{r['jobs']}", str(r["runs"]), str(r["sessions"]),
+                 _hours(r["wall_s"]), _hours(r["core_s"]), f"{r['packing']:.2f}",
+                 f"{r['agent_steps'] / 1e9:.3f} x 10^9"]
+        if python_sps:
+            py = r["agent_steps"] / (2 * python_sps)
+            cells += [_hours(py), f"{py / r['wall_s']:.1f}x" if r["wall_s"] else "-"]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("sweeps", nargs="+", help="sweep folders (each with plan.tsv, sessions.tsv)")
+    ap.add_argument("--python-sps", type=float, default=None,
+                    help="the Python reference's measured env steps/s per process")
+    ap.add_argument("--out", help="also write the table (markdown) to this file")
+    a = ap.parse_args(argv)
+    if a.python_sps is not None and not a.python_sps > 0:
+        print(f"study_compute.py: --python-sps must be positive (got {a.python_sps:g})",
+              file=sys.stderr)
+        return 2
+    try:
+        rows = [sweep_compute(root) for root in a.sweeps]
+    except InputError as e:
+        print(f"study_compute.py: {e}", file=sys.stderr)
+        return 2
+    text = table(rows, a.python_sps)
+    binaries = sorted({b for r in rows for b in r["binaries"]})
+    cpus = sorted({c for r in rows for c in r["cpus"]})
+    text += f"\nchdqn: {'; '.join(binaries)}. CPU: {'; '.join(cpus)}.\n"
+    sys.stdout.write(text)
+    if a.out:
+        tmp = a.out + ".tmp"
+        with open(tmp, "w", encoding="utf-8") as f:
+            f.write(text)
+        os.replace(tmp, a.out)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
