@@ -316,8 +316,14 @@ def split_run_dirs(text):
     return out
 
 
-def _expected_runs(root):
-    """Run folders the sweep planned (root/plan.tsv), as paths under `root`."""
+class PlanError(ValueError):
+    """A plan.tsv that cannot be read (the message names the file and line)."""
+
+
+def plan_jobs(root):
+    """root/plan.tsv's job lines as dicts by column name (chdqn sweep plan names them), with
+    "run_dirs" as a list of run folders under `root` (the plan names them under the root it was
+    planned at). [] when there is no plan.tsv; PlanError on a line with the wrong column count."""
     plan = os.path.join(root, "plan.tsv")
     if not os.path.exists(plan):
         return []
@@ -325,22 +331,30 @@ def _expected_runs(root):
         lines = f.read().splitlines()
     plan_root = None
     rows = []
-    for line in lines:
+    for n, line in enumerate(lines, start=1):
         if line.startswith("# sweep "):
-            plan_root = line.split(" ", 3)[3] if len(line.split(" ")) >= 4 else None
+            parts = line.split(" ", 3)
+            plan_root = parts[3] if len(parts) == 4 else None
         elif line and not line.startswith("#"):
-            rows.append(line.split("\t"))
+            rows.append((n, line.split("\t")))
     if not rows:
         return []
-    header, out = rows[0], []
-    for r in rows[1:]:
+    header, out = rows[0][1], []
+    for n, r in rows[1:]:
         if len(r) != len(header):
-            continue
+            raise PlanError(f"{plan}: line {n}: {len(r)} columns, the header has {len(header)}")
         d = dict(zip(header, r))
-        for seed, run_dir in zip(d["seeds"].split(","), split_run_dirs(d["run_dirs"])):
-            rest = os.path.relpath(run_dir, plan_root) if plan_root else run_dir
-            out.append((os.path.join(root, rest), d["env"], d["model"], int(seed)))
+        d["run_dirs"] = [os.path.join(root, os.path.relpath(p, plan_root) if plan_root else p)
+                         for p in split_run_dirs(d["run_dirs"])]
+        out.append(d)
     return out
+
+
+def _expected_runs(root):
+    """Run folders the sweep planned (root/plan.tsv), as (path under `root`, env, model, seed)."""
+    return [(run_dir, d["env"], d["model"], int(seed))
+            for d in plan_jobs(root)
+            for seed, run_dir in zip(d["seeds"].split(","), d["run_dirs"])]
 
 
 def run_folders(root):

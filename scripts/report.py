@@ -1244,9 +1244,13 @@ def main():
     ap.add_argument("--timings", action="store_true", help="print where the time went")
     a = ap.parse_args()
     timings = Timings()
-    out = make_report(a.root, a.out, a.window, a.paper,
-                      jobs=None if a.jobs is None else max(1, a.jobs), cache=not a.no_cache,
-                      from_aggregates=a.from_aggregates, timings=timings)
+    try:
+        out = make_report(a.root, a.out, a.window, a.paper,
+                          jobs=None if a.jobs is None else max(1, a.jobs), cache=not a.no_cache,
+                          from_aggregates=a.from_aggregates, timings=timings)
+    except cr.PlanError as e:
+        print(f"report.py: {e}", file=sys.stderr)
+        sys.exit(2)
     if a.timings:
         print(f"report.py: {timings.text()}")
     print(f"report: {os.path.join(out, 'report.md')}")

@@ -40,31 +40,14 @@ class InputError(Exception):
 
 
 def _plan_jobs(root):
-    """[(job, status, [run folder])] from root/plan.tsv, run folders as paths under root."""
+    """[(job, status, [run folder])] from root/plan.tsv."""
     path = os.path.join(root, "plan.tsv")
     if not os.path.exists(path):
         raise InputError(f"{path}: no such file (not a sweep folder)")
-    with open(path, encoding="utf-8") as f:
-        lines = f.read().splitlines()
-    plan_root = None
-    rows = []
-    for line in lines:
-        if line.startswith("# sweep "):
-            parts = line.split(" ", 3)
-            plan_root = parts[3] if len(parts) == 4 else None
-        elif line and not line.startswith("#"):
-            rows.append(line.split("\t"))
-    if not rows:
-        raise InputError(f"{path}: no header line")
-    header, jobs = rows[0], []
-    for n, r in enumerate(rows[1:], start=2):
-        if len(r) != len(header):
-            raise InputError(f"{path}: line {n}: {len(r)} columns, the header has {len(header)}")
-        d = dict(zip(header, r))
-        dirs = [os.path.join(root, os.path.relpath(p, plan_root) if plan_root else p)
-                for p in cr.split_run_dirs(d["run_dirs"])]
-        jobs.append((d["job"], d["status"], dirs))
-    return jobs
+    try:
+        return [(d["job"], d["status"], d["run_dirs"]) for d in cr.plan_jobs(root)]
+    except cr.PlanError as e:
+        raise InputError(str(e)) from None
 
 
 def read_sessions(root):

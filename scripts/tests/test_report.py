@@ -321,6 +321,16 @@ def test_report_on_an_empty_folder_fails_clearly(tmp_path):
         report.make_report(str(tmp_path))
 
 
+def test_a_torn_plan_is_named_with_its_line_and_exits_2(sweep, monkeypatch, capsys):
+    with open(os.path.join(sweep, "plan.tsv"), "w") as f:
+        f.write("# sweep s x\njob\tstatus\tenv\tmodel\tseeds\trun_dirs\ncartpole/mlp\tdone\n")
+    monkeypatch.setattr(sys, "argv", ["report.py", sweep])
+    with pytest.raises(SystemExit) as e:
+        report.main()
+    assert e.value.code == 2
+    assert "plan.tsv: line 3: 2 columns, the header has 6" in capsys.readouterr().err
+
+
 def family_of(claim, measure="efficiency"):
     return {"f": {"title": "t", "measure": measure, "claims": {"c": dict(claim, text="claim")}}}
 
