@@ -12,6 +12,9 @@ Writes to <sweep>/report/ (or --out):
   evals_<env>.png/.pdf     greedy evaluation (epsilon = 0) at fixed env steps (runs with
                            evaluation.every_steps, the v2 study): IQM over seeds per model with
                            a 95% bootstrap band
+  solves_<env>.png/.pdf    sample efficiency (the same runs): fraction of runs whose greedy
+                           evaluation has reached the solve threshold by each point, Wilson 95%
+                           band
   profile_<env>.png/.pdf   performance profiles: fraction of runs whose primary score > tau
   table_<env>.md/.tex      per model: the paper's statistic (last-100 mean +- std), IQMs with
                            95% CIs, greedy final, solves, P(model > mlp), wall time
@@ -380,8 +383,24 @@ def eval_band(runs):
         return None
     table = np.array([[dict(map(tuple, r.evals))[s] for s in steps] for r in done], dtype=float)
     cis = [stats.iqm_ci(table[:, i]) for i in range(len(steps))]
-    return {"runs": len(done), "steps": steps, "iqm": [stats.iqm(table[:, i]) for i in range(len(steps))],
+    band = {"runs": len(done), "steps": steps, "iqm": [stats.iqm(table[:, i]) for i in range(len(steps))],
             "lo": [c[0] for c in cis], "hi": [c[1] for c in cis]}
+    # Sample efficiency: the fraction of runs whose greedy evaluation has reached the solve
+    # threshold at or before each point (metrics.first_eval_solve's event), Wilson 95% interval.
+    thresholds = {threshold_of(r) for r in done}
+    if len(thresholds) == 1 and math.isfinite(next(iter(thresholds))):
+        threshold = thresholds.pop()
+        reached = np.maximum.accumulate(table >= threshold, axis=1).sum(axis=0)
+        cis = [stats.proportion_ci(k, len(done)) for k in reached]
+        band.update(threshold=threshold, solved=[int(k) for k in reached],
+                    solved_lo=[c[0] for c in cis], solved_hi=[c[1] for c in cis])
+    return band
+
+
+def threshold_of(record):
+    """A run's solve threshold (its resolved config's solve.threshold), nan if it has none."""
+    t = (record.config.get("solve") or {}).get("threshold")
+    return math.nan if t is None else float(t)
 
 
 def plot_eval_curves(env, lines, bands, episodes, out_dir, tag=None, suffix=""):
@@ -412,6 +431,42 @@ def plot_eval_curves(env, lines, bands, episodes, out_dir, tag=None, suffix=""):
                  f"model\nIQM over seeds, shaded 95% bootstrap CI; {per}", fontsize=9)
     ax.set_xlabel("env steps")
     ax.set_ylabel("greedy return (unshaped)")
+    return save_figure(fig, ax, stem, key)
+
+
+def plot_solve_curves(env, lines, bands, out_dir, tag=None, suffix=""):
+    """Sample efficiency: the fraction of runs whose greedy evaluation has reached the solve
+    threshold by each fixed evaluation point, Wilson 95% band, one line per entry of `lines`;
+    written to solves_<tag>. Returns the paths, or [] when no cell has such a band."""
+    drawn = [(name, bands[label]) for name, label in lines.items()
+             if bands.get(label) and "solved" in bands[label]]
+    if not drawn:
+        return []
+    stem = os.path.join(out_dir, f"solves_{tag or env}")
+    key = figure_key("solves", env, suffix,
+                     *[x for m, b in drawn for x in (m, b["runs"], b["steps"], b["threshold"],
+                                                     b["solved"], b["solved_lo"], b["solved_hi"])])
+    if figure_current(stem, key):
+        return [f"{stem}.png", f"{stem}.pdf"]
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7.0, 4.2))
+    for name, b in drawn:
+        x = np.asarray(b["steps"], dtype=float)
+        line, = ax.step(x, np.asarray(b["solved"]) / b["runs"], where="post",
+                        label=f"{name} (n={b['runs']})", lw=1.6)
+        ax.fill_between(x, b["solved_lo"], b["solved_hi"], step="post", color=line.get_color(),
+                        alpha=0.15, lw=0)
+    seeds = count_label(b["runs"] for _, b in drawn)
+    threshold = count_label(fmt(b["threshold"]) for _, b in drawn)
+    ax.set_title(f"{cr.env_title(env)}{suffix}: sample efficiency, {seeds} seeds per model\n"
+                 f"fraction of runs whose greedy evaluation has reached {threshold} "
+                 f"(Wilson 95% band)", fontsize=9)
+    ax.set_xlabel("env steps")
+    ax.set_ylabel("fraction of runs solved (greedy)")
+    ax.set_ylim(-0.02, 1.02)
     return save_figure(fig, ax, stem, key)
 
 
@@ -1154,9 +1209,10 @@ def make_report(root, out_dir=None, window=20, paper_path=None, power_sims=20_00
                 plot_curves(env, models, {m: sweep.bands.get((env, m)) for m in models}, window,
                             out_dir)
                 plot_profiles(env, models, scores[env], out_dir)
-            drawn = plot_eval_curves(env, lines, {c: eval_bands.get((env, c)) for c in lines.values()},
-                                     episodes, out_dir, tag, suffix)
-            figures[env].append((tag, bool(drawn)))
+            env_bands = {c: eval_bands.get((env, c)) for c in lines.values()}
+            drawn = plot_eval_curves(env, lines, env_bands, episodes, out_dir, tag, suffix)
+            solves = plot_solve_curves(env, lines, env_bands, out_dir, tag, suffix)
+            figures[env].append((tag, bool(drawn), bool(solves)))
     timings.mark("figures")
     held_out = {c["env"] for fam in judged.values() if fam.get("out_of_sample")
                 for c in fam["claims"].values()}
@@ -1175,22 +1231,26 @@ def make_report(root, out_dir=None, window=20, paper_path=None, power_sims=20_00
                                      if env in held_out else "")
         if has_points(models):
             parts += [f"## {title}", ""]
-            for tag, drawn in figures[env]:
+            for tag, drawn, solves in figures[env]:
                 parts += [f"![curves](curves_{tag}.png)", ""]
                 if drawn:
                     parts += [f"![greedy evaluation](evals_{tag}.png)", ""]
+                if solves:
+                    parts += [f"![sample efficiency](solves_{tag}.png)", ""]
             parts += [grid_table(env, models, out_dir), "",
                       env_table(env, models, st[env], out_dir), "",
                       metrics_table(env, models, st[env], out_dir), "",
                       "Pairwise comparisons between grid points are not made (a tuning sweep "
                       "chooses, it does not test).", ""]
-            parts += [f"![profile](profile_{tag}.png)" for tag, _ in figures[env]] + [""]
+            parts += [f"![profile](profile_{tag}.png)" for tag, _, _ in figures[env]] + [""]
             continue
         pair_mds = {metric: pairwise_table(env, models, scores[env], metric, pairs[env][metric],
                                            out_dir)
                     for metric in PAIRWISE_METRICS}
         evals_md = ([f"![greedy evaluation](evals_{env}.png)", ""]
-                    if any(drawn for _, drawn in figures[env]) else [])
+                    if any(drawn for _, drawn, _ in figures[env]) else [])
+        evals_md += ([f"![sample efficiency](solves_{env}.png)", ""]
+                     if any(solves for _, _, solves in figures[env]) else [])
         parts += [f"## {title}", "", f"![curves](curves_{env}.png)", ""] + evals_md + [
                   env_table(env, models, st[env], out_dir), "",
                   metrics_table(env, models, st[env], out_dir), "", pair_mds[PRIMARY], "",

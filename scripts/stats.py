@@ -780,6 +780,14 @@ def performance_profile(scores, taus, n_boot=2000):
     return frac, np.percentile(boot, 2.5, axis=0), np.percentile(boot, 97.5, axis=0)
 
 
+def proportion_ci(k, n, confidence=0.95):
+    """The Wilson score interval of a proportion k / n (scipy.stats.binomtest); (nan, nan) at n = 0."""
+    if n == 0:
+        return math.nan, math.nan
+    ci = sps.binomtest(int(k), int(n)).proportion_ci(confidence_level=confidence, method="wilson")
+    return float(ci.low), float(ci.high)
+
+
 def moving_average(x, window):
     """Trailing mean over the last `window` values (shorter at the start)."""
     x = np.asarray(x, dtype=float)

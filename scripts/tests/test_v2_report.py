@@ -110,6 +110,8 @@ def test_greedy_evaluation_figures_and_table1_per_model(v2):
     for env in synth_runs.V2_SPECS:
         assert os.path.exists(os.path.join(out, f"evals_{env}.png"))
         assert f"![greedy evaluation](evals_{env}.png)" in open(os.path.join(out, "report.md")).read()
+        assert os.path.exists(os.path.join(out, f"solves_{env}.png"))
+        assert f"![sample efficiency](solves_{env}.png)" in open(os.path.join(out, "report.md")).read()
     with open(os.path.join(out, "table1_models.md"), encoding="utf-8") as f:
         rows = [r.split(" | ") for r in f.read().splitlines() if r.startswith("| ") and "---" not in r][1:]
     seen = {(r[0].lstrip("| "), r[1]): r[2] for r in rows}
@@ -208,3 +210,27 @@ def test_a_familys_own_margin_overrides_the_files_and_the_default_applies_withou
         data = json.load(f)
     assert "margin" not in data["families"]["paper_area"]          # the default, [0.36, 0.64]
     assert "[0.36, 0.64]" in data["rule"]
+
+
+def test_the_solve_band_counts_runs_at_the_threshold_by_each_point(v2):
+    import numpy as np
+    sweep = report.cells.load(v2[0], jobs=1)
+    for env in synth_runs.V2_SPECS:
+        runs = [r for r in sweep.groups()[env]["mlp"] if r.usable]
+        band = report.eval_band(runs)
+        threshold = runs[0].config["solve"]["threshold"]
+        assert band["threshold"] == threshold
+        for i, step in enumerate(band["steps"]):
+            # reached by this point: some evaluation at or before it is at the threshold
+            expect = sum(any(v >= threshold for s, v in r.evals if s <= step) for r in runs)
+            assert band["solved"][i] == expect
+            assert band["solved_lo"][i] <= expect / len(runs) <= band["solved_hi"][i]
+        assert list(np.maximum.accumulate(band["solved"])) == band["solved"]
+
+
+def test_the_wilson_interval_is_scipys():
+    # k = 0 and k = n have one-sided intervals; 7 of 10: Wilson's textbook value
+    assert stats.proportion_ci(0, 10)[0] == 0.0 and stats.proportion_ci(10, 10)[1] == pytest.approx(1.0)
+    lo, hi = stats.proportion_ci(7, 10)
+    assert (round(lo, 4), round(hi, 4)) == (0.3968, 0.8922)
+    assert all(map(lambda v: v != v, stats.proportion_ci(0, 0)))
