@@ -300,6 +300,11 @@ def load_run(path, env=None, model=None, seed=None, files=None, columns=None):
     return run
 
 
+# Statuses of a run that has not finished for good: rerunning the sweep continues or redoes it
+# (chdqn's "failed" runs resume from their last checkpoint). select_tuned.py refuses to choose,
+# and the report marks no choice, while any run of a tuning cell has one of them.
+UNFINISHED = ("missing", "partial", "interrupted", "failed")
+
 _GRID_KEY = re.compile(r"^[A-Za-z_][A-Za-z0-9_.]*=")
 
 

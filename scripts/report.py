@@ -278,7 +278,11 @@ def save_figure(fig, ax, stem, key=None):
     """Grid, legend, layout; writes stem.png and stem.pdf; returns the paths."""
     import matplotlib.pyplot as plt
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="best")
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=8, loc="best")
+    else:   # a cell of a partial sweep with no finished run yet
+        ax.text(0.5, 0.5, "no completed runs yet", transform=ax.transAxes, ha="center",
+                va="center", fontsize=10, color="0.4")
     fig.tight_layout()
     paths = [f"{stem}.{ext}" for ext in ("png", "pdf")]
     for p in paths:
@@ -755,8 +759,12 @@ def grid_table(env, models, out_dir):
     points.sort(key=_point_key)
     header = ["model"] + points
     rows = []
+    pending = []
     for m, cells_ in by_model.items():
         table, choice = grid_choice(cells_)
+        if any(r.status in cr.UNFINISHED for runs in cells_.values() for r in runs):
+            choice = None   # select_tuned.py chooses only once every run has finished
+            pending.append(m)
         row = [m]
         for p in points:
             t = table.get(p)
@@ -776,7 +784,10 @@ def grid_table(env, models, out_dir):
                        "over the seeds, a run that is not usable scoring as the lowest possible; "
                        "ties go to the higher median, then the lower learning rate, then the "
                        "shorter epsilon decay. Points of a model are separate cells in every "
-                       "table of this report: never pooled.")
+                       "table of this report: never pooled."
+                       + (f" No choice yet for {', '.join(pending)}: not every run of "
+                          f"{'these models' if len(pending) > 1 else 'this model'} has finished "
+                          "(select_tuned.py refuses until every run has)." if pending else ""))
 
 
 def table2(groups, paper, out_dir):
@@ -1149,7 +1160,10 @@ def make_report(root, out_dir=None, window=20, paper_path=None, power_sims=20_00
         print(f"report.py: EXCLUDED {r.path}: {r.excluded}", file=sys.stderr)
     groups = sweep.groups()
     paper = cr.read_yaml_file(paper_path) if paper_path and os.path.exists(paper_path) else {}
-    families = paper.get("families") or {}
+    # A tuning sweep (every env a grid: <env>/<model>/<point>/) chooses, it does not test: its
+    # report judges no claim and compares nothing with the paper's scores.
+    tuning = bool(groups) and all(has_points(groups[e]) for e in groups)
+    families = {} if tuning else (paper.get("families") or {})
     margin = margin_of(paper)
     scores = sweep_scores(groups)
     timings.mark("read")
@@ -1168,14 +1182,16 @@ def make_report(root, out_dir=None, window=20, paper_path=None, power_sims=20_00
         pool = get_context("fork").Pool(jobs)
         try:
             with stats.deferred(pool) as first:
-                result = statistics(groups, scores, families, paper, power_sims, margin)
+                result = statistics(groups, scores, families, {} if tuning else paper, power_sims,
+                                    margin)
         finally:
             pool.close()
             pool.join()
         if first.misses:
-            result = statistics(groups, scores, families, paper, power_sims, margin)
+            result = statistics(groups, scores, families, {} if tuning else paper, power_sims,
+                                margin)
     else:
-        result = statistics(groups, scores, families, paper, power_sims, margin)
+        result = statistics(groups, scores, families, {} if tuning else paper, power_sims, margin)
     st, pairs, judged, power_data, eval_bands = result
     timings.mark("statistics")
 
@@ -1265,7 +1281,11 @@ def make_report(root, out_dir=None, window=20, paper_path=None, power_sims=20_00
     if " / " in table1_md or paper.get("protocol") or any(has_points(m) for m in groups.values()):
         parts += [table1_models(groups, out_dir), ""]
     parts += ["## Parameters", "", table2(groups, paper, out_dir), ""]
-    if paper:
+    if tuning:
+        parts += ["## Claims", "", "None judged: this is a tuning sweep, which chooses each "
+                  "model's hyperparameters (the grid tables above) and tests nothing; the claims "
+                  "are judged on the evaluation sweep (docs/protocol.md).", ""]
+    elif paper:
         scores_md = paper_scores(groups, st, paper, out_dir)
         verdict_md = verdict_section(judged, out_dir, margin)
         power_md = power_table({f: j["family_size"] for f, j in judged.items()}, power_data,

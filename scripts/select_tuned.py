@@ -67,7 +67,7 @@ def score(run, metric):
 def select(root, metric="greedy_final"):
     """{(env, model): {"choice": point, "points": {point: {"mean", "median", "n", "scores"}}}}"""
     runs = cr.load_sweep(root)
-    unfinished = [r for r in runs if r.status in ("missing", "partial", "interrupted", "failed")]
+    unfinished = [r for r in runs if r.status in cr.UNFINISHED]
     if unfinished:
         raise SystemExit(f"select_tuned.py: {len(unfinished)} run(s) of {root} have not finished "
                          f"(e.g. {unfinished[0].path}: {unfinished[0].status}); finish the tuning "

@@ -174,6 +174,25 @@ def test_grid_points_are_cells_of_their_own_and_the_choice_is_select_tuneds(tune
             assert f"{env}/{model}: {{{body}}}" in written
 
 
+def test_a_tuning_report_judges_nothing_and_marks_no_choice_before_every_run_finished(tune, tmp_path):
+    with open(os.path.join(tune, "report", "report.md"), encoding="utf-8") as f:
+        text = f.read()
+    assert "## Claims\n\nNone judged: this is a tuning sweep" in text
+    assert "## Verdicts" not in text and "paper's numbers" not in text
+    assert not os.path.exists(os.path.join(tune, "report", "paper_comparison.md"))
+    partial = str(tmp_path / "v2_tune")
+    shutil.copytree(tune, partial)
+    victim = next(d for d, _, files in sorted(os.walk(os.path.join(partial, "cartpole", "cheb4")))
+                  if "summary.json" in files)
+    os.remove(os.path.join(victim, "summary.json"))   # one run of cheb4 still running
+    report.make_report(partial, paper_path=PROTOCOL, power_sims=200, jobs=1, cache=False)
+    with open(os.path.join(partial, "report", "grid_cartpole.md"), encoding="utf-8") as f:
+        grid = f.read()
+    rows = {r.split(" | ")[0].lstrip("| "): r for r in grid.splitlines() if r.startswith("| ")}
+    assert "**" not in rows["cheb4"] and "**" in rows["mlp"]
+    assert "No choice yet for cheb4: not every run of this model has finished" in grid
+
+
 def test_the_tuning_report_from_aggregates_is_the_same(tune, tmp_path):
     sweep = report.cells.load(tune, jobs=1)
     aggregate.write(sweep, os.path.join(tune, "aggregate"))
