@@ -771,8 +771,12 @@ def grid_table(env, models, out_dir):
             if t is None:
                 row.append("-")
                 continue
-            text = (f"{fmt(t['mean'])} ({fmt(t['median'])}; {t['done']}/{t['n']})"
-                    if math.isfinite(t["mean"]) else f"not all usable ({t['done']}/{t['n']})")
+            if any(r.status in cr.UNFINISHED for r in cells_[p]):
+                text = f"not finished ({t['done']}/{t['n']})"
+            elif math.isfinite(t["mean"]):
+                text = f"{fmt(t['mean'])} ({fmt(t['median'])}; {t['done']}/{t['n']})"
+            else:
+                text = f"not all usable ({t['done']}/{t['n']})"
             row.append(f"**{text}**" if p == choice else text)
         rows.append(row)
     metric = mt.METRICS[PRIMARY]

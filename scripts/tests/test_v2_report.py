@@ -190,6 +190,7 @@ def test_a_tuning_report_judges_nothing_and_marks_no_choice_before_every_run_fin
         grid = f.read()
     rows = {r.split(" | ")[0].lstrip("| "): r for r in grid.splitlines() if r.startswith("| ")}
     assert "**" not in rows["cheb4"] and "**" in rows["mlp"]
+    assert rows["cheb4"].count("not finished (2/3)") == 1
     assert "No choice yet for cheb4: not every run of this model has finished" in grid
 
 
