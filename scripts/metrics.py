@@ -8,8 +8,9 @@ Final performance (higher is better; returns are the environment's, unshaped):
                 `best_avg`)
   whole_run     mean return over every training episode
   greedy_final  mean of the last 3 greedy (epsilon = 0) evaluation points of eval.csv; the
-                committed runs evaluate every 50 (CartPole, Acrobot) or 100 (MountainCar)
-                episodes with 10 episodes per point, the last point at the end of the run
+                3- and 10-seed studies evaluate every 50 (CartPole, Acrobot) or 100
+                (MountainCar) episodes with 10 episodes per point, the last point at the end
+                of the run; the v2 study at 10 fixed env steps with 20 episodes per point
   greedy_auc    area under the greedy evaluation curve: the mean of eval_mean over every
                 evaluation point (equally spaced, so the normalised area of the step curve)
 Sample efficiency (episodes; lower is better; a run that never gets there counts as
@@ -141,9 +142,11 @@ METRICS = {m.name: m for m in [
     Metric("greedy_auc", "greedy AUC", "mean greedy evaluation return over every evaluation "
            "point (area under the greedy curve)", True, greedy_auc),
     Metric("first_eval_solve", "first greedy solve", "episode of the first greedy evaluation "
-           "point at the solve threshold (never: budget + 1)", False, first_eval_solve, solved_greedy),
+           "point at the solve threshold (never: budget + 1 episodes; "
+           "with a step budget, below every run that does)", False, first_eval_solve, solved_greedy),
     Metric("solve_episode", "training solve", "episode at which the 100-episode training mean "
-           "reaches the solve threshold (never: budget + 1)", False, solve_episode, solved_in_training),
+           "reaches the solve threshold (never: budget + 1 episodes; "
+           "with a step budget, below every run that does)", False, solve_episode, solved_in_training),
 ]}
 
 MEASURES = {

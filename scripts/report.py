@@ -43,8 +43,9 @@ its environments are reported apart, "not used to form hypotheses"; the family `
 `reward_shaping: potential`) is judged on potential-shaped runs only, every other family never
 on them.
 Runs that are missing, unfinished, diverged or whose files disagree with their summary.json
-(excluded) are listed with the reason, never silently dropped; statistics use the completed,
-consistent runs and say how many.
+(excluded) are listed with the reason, never silently dropped; tables and intervals use the
+completed, consistent runs and say how many; the claims' tests also count each diverged run, as
+its model's worst score (docs/protocol.md, Amendments).
 
 At scale (docs/performance.md, "Report at scale"): the run folders are read once, in parallel
 (--jobs, default: the cores from 500 runs on), into per-run records and per-cell curve bands that are cached in
@@ -849,16 +850,28 @@ def shaping_fits(fid, fam, kinds):
     return kinds == {want}
 
 
-def claim_scores(kind, metric, x, y):
-    """The two samples a claim compares, oriented so that higher supports the claim's X."""
+def claim_scores(kind, metric, x, y, x_diverged=0, y_diverged=0):
+    """The two samples a claim compares, oriented so that higher supports the claim's X.
+    x_diverged / y_diverged: how many runs of X / Y diverged (docs/protocol.md, Amendments):
+    each enters as the worst possible score, -inf after orientation (for `less_std`, the
+    farthest possible from the median), tied with the other diverged runs."""
     x, y = x[~np.isnan(x)], y[~np.isnan(y)]
     if kind == "less_std":   # tighter = closer to its own median
         never = np.isinf(np.concatenate([x, y]))
         if never.any():      # "never" (step budgets): one past the latest finite value
             cap = np.max(np.abs(np.concatenate([x, y])[~never]), initial=0.0) + 1
             x, y = np.clip(x, -cap, cap), np.clip(y, -cap, cap)
-        return -np.abs(x - np.median(x)), -np.abs(y - np.median(y))
-    return mt.oriented(x, metric), mt.oriented(y, metric)
+        sx, sy = -np.abs(x - np.median(x)), -np.abs(y - np.median(y))
+    else:
+        sx, sy = mt.oriented(x, metric), mt.oriented(y, metric)
+    return (np.concatenate([sx, np.full(x_diverged, -np.inf)]),
+            np.concatenate([sy, np.full(y_diverged, -np.inf)]))
+
+
+def diverged_of(groups):
+    """{(env, cell label): how many of its runs diverged (status "diverged", files consistent)}."""
+    return {(e, m): sum(r.status == "diverged" and not r.excluded for r in runs)
+            for e, models in groups.items() for m, runs in models.items()}
 
 
 def describe(kind, metric, x, y, xl, yl):
@@ -873,13 +886,15 @@ def describe(kind, metric, x, y, xl, yl):
     return f"{xl} {fmt(np.mean(x))} vs {yl} {fmt(np.mean(y))}"
 
 
-def judge_families(families, scores, margin=stats.MARGIN, shaping=None):
+def judge_families(families, scores, margin=stats.MARGIN, shaping=None, diverged=None):
     """Every family with a claim this sweep can test: per metric, Holm over the family's
     claims, then stats.verdict; per claim, robust or not over the primary and secondaries.
     margin: the claims file's TOST margin; a family's own `margin:` overrides it. shaping:
     `shaping_of` the groups (cells whose shaping does not fit a family's claims cannot test
-    them: `shaping_fits`)."""
+    them: `shaping_fits`). diverged: `diverged_of` the groups (each diverged run is the worst
+    score of its model in every test, and an X run outside a claim's stated size)."""
     shaping = shaping or {}
+    diverged = diverged or {}
     out = {}
     for fid, fam in families.items():
         claims = fam.get("claims") or {}
@@ -904,19 +919,23 @@ def judge_families(families, scores, margin=stats.MARGIN, shaping=None):
             comps, kinds, sizes = [], [], []
             for cid, c in testable.items():
                 xv, yv = scores[c["env"]][c["x"]][metric], scores[c["env"]][c["y"]][metric]
-                sx, sy = claim_scores(c["kind"], metric, xv, yv)
+                dx, dy = diverged.get((c["env"], c["x"]), 0), diverged.get((c["env"], c["y"]), 0)
+                sx, sy = claim_scores(c["kind"], metric, xv, yv, dx, dy)
                 kinds.append(KINDS[c["kind"]])
                 within = c.get("x_within")
                 sizes.append(None if within is None or not mt.is_episodes(metric)
-                             else bool(np.all(xv[~np.isnan(xv)] <= float(within))))
+                             else bool(dx == 0 and np.all(xv[~np.isnan(xv)] <= float(within))))
                 if sx.size == 0 or sy.size == 0:
                     comps.append(None)
                     continue
                 comp = stats.compare(sx, sy, fam_margin)
                 comp["measured"] = describe(c["kind"], metric, xv, yv, c["x"], c["y"])
                 if within is not None and mt.is_episodes(metric):
-                    late = int(np.sum(xv[~np.isnan(xv)] > float(within)))
+                    late = int(np.sum(xv[~np.isnan(xv)] > float(within))) + dx
                     comp["measured"] += f"; {late}/{sx.size} {c['x']} runs over {within}"
+                if dx or dy:
+                    comp["measured"] += (f"; diverged (ranked worst): {c['x']} {dx}, "
+                                         f"{c['y']} {dy}")
                 comps.append(comp)
             judged = stats.judge_family(comps, kinds, sizes)
             for (cid, _), j in zip(testable.items(), judged):
@@ -1107,7 +1126,7 @@ def statistics(groups, scores, families, paper, power_sims, margin=stats.MARGIN)
     pairs = {env: ({} if has_points(groups[env]) else
                    {metric: pairwise_stats(groups[env], scores[env], metric)
                     for metric in PAIRWISE_METRICS}) for env in cr.env_order(groups)}
-    judged = judge_families(families, scores, margin, shaping_of(groups))
+    judged = judge_families(families, scores, margin, shaping_of(groups), diverged_of(groups))
     power = (power_rows({f: j["family_size"] for f, j in judged.items()}, power_sims, margin)
              if paper else [])
     evals = {(env, m): eval_band(runs) for env in cr.env_order(groups)

@@ -8,12 +8,13 @@ A tuning sweep runs every cell at every grid point (folders <env>/<model>/<point
 point being "key=value[,key=value]" as chdqn sweep plan names it). For each (env, model) the
 rule picks the point with the highest mean over the tuning seeds of the primary metric; ties
 (equal means) go to the higher median, then to the lower learning rate, then to the shorter
-epsilon decay. A run that did not complete (diverged, failed, missing) scores -inf, so a point
-with such a run can only win if every point has one.
+epsilon decay. A diverged run scores -inf, so a point with one can only win if every point
+has one.
 
 Writes the choices as the evaluation sweep's `cell_overrides` file (env/model: {key: value}),
 with every point's scores as comments, and prints the same table. Exit 2 if the sweep has no
-grid points or a cell is missing runs of some point (nothing is written then).
+grid points or any run has not finished (chdqn_results.UNFINISHED: missing, partial,
+interrupted, failed; rerun the tuning sweep to finish them); nothing is written then.
 """
 
 import argparse

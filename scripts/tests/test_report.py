@@ -19,6 +19,7 @@ import pytest
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 import cells  # noqa: E402
 import chdqn_results as cr  # noqa: E402
+import metrics as mt  # noqa: E402
 import report  # noqa: E402
 
 ROOT = os.path.join(os.path.dirname(__file__), "..", "..")
@@ -271,8 +272,13 @@ def test_report_end_to_end(sweep):
     assert cheb4["vs_baseline"]["p"] == pytest.approx(0.2)   # 2 vs 3: 2 / C(5, 2)
     fam = s["families"]["paper_performance"]
     claim = fam["claims"]["cartpole_n4_beats_mlp"]
-    assert claim["verdict"] == "inconclusive"             # 2 vs 3 runs can never reach 0.05
-    assert claim["metrics"]["greedy_final"]["p_holm"] == pytest.approx(0.6)   # 3 x 0.2
+    assert claim["verdict"] == "inconclusive"             # 3 vs 3 runs can never reach 0.05
+    # the claim's test counts the diverged cheb4 run as its worst score (docs/protocol.md,
+    # Amendments): 3 vs 3, the two completed runs beat every mlp run, the diverged one none
+    g = claim["metrics"]["greedy_final"]
+    assert g["n"] == [3, 3] and g["p_x_gt_y"] == pytest.approx(6 / 9)
+    assert g["p"] == pytest.approx(0.7)                   # 2 P(U >= 6) = 2 x 7/20
+    assert "diverged (ranked worst): cheb4 1, mlp 0" in g["measured"]
     assert fam["family_size"] == 3                         # the three CartPole claims
     assert "mountaincar_cheb4_beats_mlp" in fam["not_run"]
     assert "ablation_controls" not in s["families"]
@@ -364,6 +370,34 @@ def test_solve_faster_claim_checks_the_stated_size(tmp_path):
     assert j["robust"] == "not robust"
     j = report.judge_families(family_of(dict(claim, kind="less_std")), scores)["f"]["claims"]["c"]
     assert set(j["metrics"]) == {"first_eval_solve", "solve_episode", "greedy_auc"}
+
+
+def test_a_diverged_run_ranks_worst_in_every_test_and_breaks_a_stated_size():
+    """docs/protocol.md, Amendments: a diverged run is its model's worst score, not dropped."""
+    n = 8
+    def cell(v):
+        return {m: np.full(n, float(v)) for m in mt.METRICS}
+    scores = {"cartpole": {"cheb4": cell(10), "mlp": cell(0)}}
+    claim = {"env": "cartpole", "kind": "better", "x": "cheb4", "y": "mlp"}
+    judge = lambda c, d, measure="performance": report.judge_families(
+        family_of(c, measure), scores, diverged=d)["f"]["claims"]["c"]
+    assert judge(claim, {})["verdict"] == "reproduced"
+    # half of X's runs diverged: P(X > Y) = 1/2 (8 wins, 8 losses), no longer reproduced
+    j = judge(claim, {("cartpole", "cheb4"): n})
+    first = j["metrics"][mt.MEASURES["performance"]["primary"]]
+    assert first["n"] == [2 * n, n] and first["p_x_gt_y"] == 0.5
+    assert j["verdict"] == "inconclusive"
+    assert "diverged (ranked worst): cheb4 8, mlp 0" in first["measured"]
+    # Y's diverged runs count against Y
+    j = judge(dict(claim, x="mlp", y="cheb4"), {("cartpole", "cheb4"): n})
+    assert j["metrics"][mt.MEASURES["performance"]["primary"]]["p_x_gt_y"] == 0.5
+    # a stated size: one diverged X run means not every X run solved within it
+    speed = dict(claim, x_within=100)
+    scores["cartpole"] = {"cheb4": cell(5), "mlp": cell(50)}   # episodes: lower is better
+    assert judge(speed, {}, "efficiency")["verdict"] == "reproduced"
+    j = judge(speed, {("cartpole", "cheb4"): 1}, "efficiency")
+    assert j["verdict"] == "direction reproduced, size not"
+    assert "1/9 cheb4 runs over 100" in j["metrics"]["first_eval_solve"]["measured"]
 
 
 def test_unknown_claim_kind_is_an_error(sweep):
