@@ -275,6 +275,16 @@ def figure_current(stem, key):
         return False
 
 
+def new_figure(stem, key, size=(7.0, 4.2)):
+    """(fig, ax) to draw the figure `key` into, or None when stem.png/.pdf already hold it."""
+    if figure_current(stem, key):
+        return None
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt.subplots(figsize=size)
+
+
 def save_figure(fig, ax, stem, key=None):
     """Grid, legend, layout; writes stem.png and stem.pdf; returns the paths."""
     import matplotlib.pyplot as plt
@@ -306,13 +316,10 @@ def plot_curves(env, models, bands, window, out_dir, tag=None, suffix=""):
                                               (m, b["runs"], b["mean"], b["lo"], b["hi"])])
     if tag:
         key = figure_key("curves-set", key, suffix)
-    if figure_current(stem, key):
+    fig_ax = new_figure(stem, key)
+    if fig_ax is None:
         return [f"{stem}.png", f"{stem}.pdf"]
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(7.0, 4.2))
+    fig, ax = fig_ax
     counts = []
     for model in order:
         b = bands.get(model)
@@ -345,16 +352,13 @@ def plot_profiles(env, models, scores, out_dir, tag=None, suffix=""):
                                        for x in (m, np.sort(scores[m][PRIMARY]))])
     if tag:
         key = figure_key("profile-set", key, suffix)
-    if figure_current(stem, key):
+    fig_ax = new_figure(stem, key, (6.0, 4.0))
+    if fig_ax is None:
         return [f"{stem}.png", f"{stem}.pdf"]
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    fig, ax = fig_ax
     lo, hi = all_scores.min(), all_scores.max()
     pad = 0.05 * (hi - lo if hi > lo else 1.0)
     taus = np.linspace(lo - pad, hi + pad, 200)
-    fig, ax = plt.subplots(figsize=(6.0, 4.0))
     counts = []
     for model in order:
         s = scores[model][PRIMARY]
@@ -419,13 +423,10 @@ def plot_eval_curves(env, lines, bands, episodes, out_dir, tag=None, suffix=""):
     key = figure_key("evals", env, suffix, episodes,
                      *[x for m, b in drawn
                        for x in (m, b["runs"], b["steps"], b["iqm"], b["lo"], b["hi"])])
-    if figure_current(stem, key):
+    fig_ax = new_figure(stem, key)
+    if fig_ax is None:
         return [f"{stem}.png", f"{stem}.pdf"]
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(7.0, 4.2))
+    fig, ax = fig_ax
     for name, b in drawn:
         x = np.asarray(b["steps"], dtype=float)
         line, = ax.plot(x, b["iqm"], label=f"{name} (n={b['runs']})", lw=1.6, marker="o", ms=3)
@@ -451,13 +452,10 @@ def plot_solve_curves(env, lines, bands, out_dir, tag=None, suffix=""):
     key = figure_key("solves", env, suffix,
                      *[x for m, b in drawn for x in (m, b["runs"], b["steps"], b["threshold"],
                                                      b["solved"], b["solved_lo"], b["solved_hi"])])
-    if figure_current(stem, key):
+    fig_ax = new_figure(stem, key)
+    if fig_ax is None:
         return [f"{stem}.png", f"{stem}.pdf"]
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(7.0, 4.2))
+    fig, ax = fig_ax
     for name, b in drawn:
         x = np.asarray(b["steps"], dtype=float)
         line, = ax.step(x, np.asarray(b["solved"]) / b["runs"], where="post",
