@@ -61,11 +61,31 @@ TEST_CASE("sweep ETA: each run's pace and its recent episode length", "[config][
   const auto half = run_folder(tmp.path(), "b", 10, 100, 0.01);
   const auto started = job("cartpole", 10000, 20, {done, half});
   CHECK(remaining_seconds(plan({started}), 1) == Approx(10));
-  // A job not started yet: its est_steps scaled by the started runs' projected / est ratio
-  // (2,000 / 10,000) at their pace: 4,000 x 0.2 x 0.01 = 8 s.
-  const auto pending = job("cartpole", 4000, 20, {(tmp.path() / "never").string()});
-  CHECK(remaining_seconds(plan({started, pending}), 1) == Approx(18));
-  CHECK(remaining_seconds(plan({started, pending}), 2) == Approx(10));  // the longest job bounds it
+  // A job not started yet: its est_seconds times the calibration of the jobs with a pace. The
+  // started job will take 20 s in all (its slower run: 10 s done, 10 s left) against an
+  // estimate of 99 s, so a pending job estimated at 198 s needs 40 s.
+  const auto pending = job("cartpole", 4000, 20, {(tmp.path() / "never").string()}, 198);
+  CHECK(remaining_seconds(plan({started, pending}), 1) == Approx(50));
+  CHECK(remaining_seconds(plan({started, pending}), 2) == Approx(40));  // the longest job bounds it
+}
+
+TEST_CASE("sweep ETA: finished jobs calibrate the cost model for the jobs not started",
+          "[config][sweep][eta]") {
+  test::TempDir tmp;
+  // Two finished jobs took 30 s and 10 s (their slowest runs) where the plan said 60 s and
+  // 20 s: the machine runs at half the cost model's estimate.
+  const auto a = run_folder(tmp.path(), "a", 30, 100, 0.01, "completed");
+  const auto b = run_folder(tmp.path(), "b", 10, 100, 0.01, "completed");
+  const auto c = run_folder(tmp.path(), "c", 5, 100, 0.01, "diverged");
+  const auto finished = job("mountaincar", 3000, 0, {a, c}, 60);
+  const auto small = job("cartpole", 1000, 0, {b}, 20);
+  // Not started, other envs and models: their own estimates, halved - whatever env ran before.
+  const auto p1 = job("acrobot", 5000, 0, {(tmp.path() / "p1").string()}, 100);
+  const auto p2 = job("pendulum", 5000, 0, {(tmp.path() / "p2").string()}, 10);
+  CHECK(remaining_seconds(plan({finished, small, p1, p2}), 1) == Approx(55));
+  CHECK(remaining_seconds(plan({finished, small, p1, p2}), 2) == Approx(50));
+  // Nothing measured yet: the plan's estimates as they are.
+  CHECK(remaining_seconds(plan({p1, p2}), 1) == Approx(110));
 }
 
 TEST_CASE("sweep ETA: the plan's estimate until a run has a pace, 0 when all are done",

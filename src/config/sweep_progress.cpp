@@ -4,7 +4,6 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <map>
 #include <regex>
 #include <sstream>
 
@@ -159,61 +158,62 @@ void refresh_statuses(PlanTable& plan) {
 
 double remaining_seconds(const PlanTable& plan, int slots) {
   struct Job {
-    std::string env;
-    double est = 0, left = 0, model_seconds = 0;
-    bool unstarted = false;
+    double est_seconds = 0;  // the plan's cost model
+    double left = 0;         // measured: the slowest unfinished run's remaining time
+    double total = 0;        // measured: the slowest run's whole time (done or projected)
+    bool measured = false, unstarted = false, finished = true;
   };
   std::vector<Job> jobs;
-  std::map<std::string, std::pair<double, double>> env_sum;  // pace, projected/est
-  std::map<std::string, int> env_n;
-  double pace_all = 0, ratio_all = 0;
-  int n_all = 0, unfinished = 0;
   for (std::size_t i = 0; i < plan.rows.size(); ++i) {
-    Job job{.env = plan.at(i, "env"),
-            .est = std::strtod(plan.at(i, "est_steps").c_str(), nullptr),
-            .model_seconds = std::strtod(plan.at(i, "est_seconds").c_str(), nullptr)};
+    Job job{.est_seconds = std::strtod(plan.at(i, "est_seconds").c_str(), nullptr)};
+    const double est_steps = std::strtod(plan.at(i, "est_steps").c_str(), nullptr);
     const double budget_episodes = std::strtod(plan.at(i, "budget_episodes").c_str(), nullptr);
     for (const auto& dir : split_run_dirs(plan.at(i, "run_dirs"))) {
-      if (is_done(read_run_status(dir))) continue;
-      ++unfinished;
-      const auto rows = last_rows(fs::path(dir) / run_file::kCurve, 20);
+      const bool done = is_done(read_run_status(dir));
+      job.finished = job.finished && done;
+      const auto rows = last_rows(fs::path(dir) / run_file::kCurve, done ? 1 : 20);
       if (rows.empty() || rows.back()[1] <= 0 || rows.back().back() <= 0) {
-        job.unstarted = true;
+        if (!done) job.unstarted = true;
         continue;
       }
       const double episode = rows.back()[0], steps = rows.back()[1], wall = rows.back().back();
+      job.measured = true;
+      if (done) {
+        job.total = std::max(job.total, wall);
+        continue;
+      }
       double length = 0;
       for (const auto& r : rows) length += r[4];
       length /= static_cast<double>(rows.size());
-      double projected = job.est;
+      double projected = est_steps;
       if (budget_episodes > 0)
-        projected = std::min(job.est, steps + (budget_episodes - episode) * length);
+        projected = std::min(est_steps, steps + (budget_episodes - episode) * length);
       projected = std::max(projected, steps);
-      const double pace = wall / steps;
-      job.left = std::max(job.left, (projected - steps) * pace);
-      const double ratio = job.est > 0 ? projected / job.est : 1.0;
-      env_sum[job.env].first += pace;
-      env_sum[job.env].second += ratio;
-      ++env_n[job.env];
-      pace_all += pace;
-      ratio_all += ratio;
-      ++n_all;
+      const double left = (projected - steps) * (wall / steps);
+      job.left = std::max(job.left, left);
+      job.total = std::max(job.total, wall + left);
     }
     jobs.push_back(job);
   }
-  if (unfinished == 0) return 0;
+  // The cost model, calibrated on this machine: measured over estimated seconds of every job
+  // with a pace (finished, or projected from its runs' paces).
+  double measured = 0, estimated = 0;
+  bool unfinished = false;
+  for (const auto& job : jobs) {
+    unfinished = unfinished || !job.finished;
+    if (job.measured && job.est_seconds > 0) {
+      measured += job.total;
+      estimated += job.est_seconds;
+    }
+  }
+  if (!unfinished) return 0;
+  const double calibration = estimated > 0 ? measured / estimated : 1.0;
   double total = 0, longest = 0;
   for (auto& job : jobs) {
-    if (job.unstarted) {
-      double l = job.model_seconds;  // nothing measured yet: the plan's cost model
-      if (n_all > 0) {
-        const bool known = env_n.count(job.env) > 0;
-        const double pace = known ? env_sum[job.env].first / env_n[job.env] : pace_all / n_all;
-        const double ratio = known ? env_sum[job.env].second / env_n[job.env] : ratio_all / n_all;
-        l = job.est * ratio * pace;
-      }
-      job.left = std::max(job.left, l);
-    }
+    if (job.finished) continue;
+    // A job with runs not started yet: at least its calibrated estimate (its started runs,
+    // if any, run alongside them in the same population).
+    if (job.unstarted) job.left = std::max(job.left, job.est_seconds * calibration);
     total += job.left;
     longest = std::max(longest, job.left);
   }

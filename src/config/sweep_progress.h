@@ -37,12 +37,13 @@ std::string format_plan(const PlanTable& plan);  // the TSV text (header line in
 // Recomputes every job's `status` and `run_statuses` from its run folders.
 void refresh_statuses(PlanTable& plan);
 
-// Remaining wall time of the jobs not done, with `slots` jobs in parallel: each unfinished
-// run's measured pace (wall_s / env_steps of its curve.csv) over its projected remaining steps
-// (its step budget, or for an episode budget the remaining episodes at its recent episode
-// length, capped at est_steps); runs not started take their env's mean pace (all envs' if
-// none), or the plan's est_seconds while nothing has a pace yet. The sweep then needs
-// max(longest job, total / slots). 0 when everything is done.
+// Remaining wall time of the jobs not done, with `slots` jobs in parallel: each started run's
+// measured pace (wall_s / env_steps of its curve.csv) over its projected remaining steps (its
+// step budget, or for an episode budget the remaining episodes at its recent episode length,
+// capped at est_steps); a job not started yet takes the plan's est_seconds (the cost model,
+// which knows each env's and model's cost) times the calibration measured so far: the summed
+// measured (or projected) seconds of the jobs with a pace over their est_seconds; 1 while no
+// job has one. The sweep then needs max(longest job, total / slots). 0 when everything is done.
 double remaining_seconds(const PlanTable& plan, int slots);
 
 // "~1h05m", "~7m03s".
