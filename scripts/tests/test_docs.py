@@ -1,4 +1,4 @@
-"""docs/reproduction.md against the regenerated reports: the verdict rule is quoted verbatim,
+"""docs/reproduction.md (and docs/performance.md's copied tables) against the regenerated reports: the verdict rule is quoted verbatim,
 copied tables are still what the reports say, composed tables use only the reports' numbers,
 and every figure and report file it points to exists."""
 
@@ -28,8 +28,10 @@ def read(path):
 
 
 def marked_tables():
-    """[(kind, [source paths], [table rows])] for every marker in the doc."""
-    lines = doc_text().splitlines()
+    """[(kind, [source paths], [table rows])] for every marker in the doc (and in
+    docs/performance.md, which copies the studies' measured compute)."""
+    with open(os.path.join(ROOT, "docs", "performance.md"), encoding="utf-8") as f:
+        lines = (doc_text() + "\n" + f.read()).splitlines()
     out = []
     for i, line in enumerate(lines):
         m = MARKER.search(line)
