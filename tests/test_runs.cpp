@@ -174,13 +174,19 @@ TEST_CASE(
   test::TempDir tmp;
   const fs::path run = tmp.path() / "out" / kRun;
   // The reference implementation (the same curves, bit for bit, ~3x slower): the holder must
-  // still be training when the second writer has started up.
+  // still be training when its first checkpoint is seen.
   const auto args =
       train_args(tmp / "out", {{"network.implementation", "reference"}}, {"--resume"});
   const pid_t holder = test::spawn_cli(args, tmp / "holder.log");
   REQUIRE(test::wait_for([&] { return fs::exists(run / "checkpoint.pt"); }));
+  // Paused (SIGSTOP) right after its first checkpoint, the holder keeps its lock however long
+  // the second writer takes to start on a loaded machine, and cannot finish first.
+  ::kill(holder, SIGSTOP);
+  int stopped = 0;
+  ::waitpid(holder, &stopped, WUNTRACED);
+  REQUIRE(WIFSTOPPED(stopped));
   std::string out;
-  CHECK(test::run_cli(args, &out) == 2);  // while the holder trains
+  CHECK(test::run_cli(args, &out) == 2);  // while the holder lives
   CHECK_THAT(out, Contains(run.string()) && Contains("pid " + std::to_string(holder)));
   ::kill(holder, SIGKILL);
   CHECK(test::wait_child(holder) == 128 + SIGKILL);
