@@ -147,17 +147,34 @@ TEST_CASE(
   const Reference& ref = reference();
   test::TempDir tmp;
   const auto args = train_args(tmp / "out", {}, {"--resume"});
+  const fs::path run = tmp.path() / "out" / kRun;
   const pid_t a = test::spawn_cli(args, tmp / "a.log");
   const pid_t b = test::spawn_cli(args, tmp / "b.log");
-  const int code_a = test::wait_child(a);
-  const int code_b = test::wait_child(b);
+  // Whichever takes the lock writes its pid into .lock; paused there (SIGSTOP) it holds the
+  // lock until the other has tried, however slowly that one starts on a loaded machine.
+  pid_t holder = 0;
+  REQUIRE(test::wait_for([&] {
+    const std::string pid = fs::exists(run / ".lock") ? test::slurp(run / ".lock") : "";
+    holder = pid.empty() ? 0 : static_cast<pid_t>(std::strtol(pid.c_str(), nullptr, 10));
+    return holder == a || holder == b;
+  }));
+  ::kill(holder, SIGSTOP);
+  int stopped = 0;
+  ::waitpid(holder, &stopped, WUNTRACED);
+  REQUIRE(WIFSTOPPED(stopped));
+  const pid_t other = holder == a ? b : a;
+  const int code_other = test::wait_child(other);
+  ::kill(holder, SIGCONT);
+  const int code_holder = test::wait_child(holder);
+  const int code_a = holder == a ? code_holder : code_other;
+  const int code_b = holder == b ? code_holder : code_other;
   const std::string log_a = test::slurp(tmp / "a.log");
   const std::string log_b = test::slurp(tmp / "b.log");
   INFO("a: " << code_a << "\n" << log_a << "\nb: " << code_b << "\n" << log_b);
-  REQUIRE(std::multiset<int>{code_a, code_b} == std::multiset<int>{0, 2});
-  const pid_t winner = code_a == 0 ? a : b;
-  const std::string refused = code_a == 0 ? log_b : log_a;
-  const fs::path run = tmp.path() / "out" / kRun;
+  REQUIRE(code_holder == 0);
+  REQUIRE(code_other == 2);
+  const pid_t winner = holder;
+  const std::string refused = holder == a ? log_b : log_a;
   CHECK_THAT(refused, Contains(run.string()) && Contains("pid " + std::to_string(winner)));
   CHECK(test::lines_of(refused).size() == 1);
   check_no_backtrace(refused);
