@@ -761,7 +761,8 @@ def grid_table(env, models, out_dir):
     pending = []
     for m, cells_ in by_model.items():
         table, choice = grid_choice(cells_)
-        if any(r.status in cr.UNFINISHED for runs in cells_.values() for r in runs):
+        unfinished = {p for p, runs in cells_.items() if any(r.status in cr.UNFINISHED for r in runs)}
+        if unfinished:
             choice = None   # select_tuned.py chooses only once every run has finished
             pending.append(m)
         row = [m]
@@ -770,7 +771,7 @@ def grid_table(env, models, out_dir):
             if t is None:
                 row.append("-")
                 continue
-            if any(r.status in cr.UNFINISHED for r in cells_[p]):
+            if p in unfinished:
                 text = f"not finished ({t['done']}/{t['n']})"
             elif math.isfinite(t["mean"]):
                 text = f"{fmt(t['mean'])} ({fmt(t['median'])}; {t['done']}/{t['n']})"
@@ -1184,7 +1185,8 @@ def make_report(root, out_dir=None, window=20, paper_path=None, power_sims=20_00
     # A tuning sweep (every env a grid: <env>/<model>/<point>/) chooses, it does not test: its
     # report judges no claim and compares nothing with the paper's scores.
     tuning = bool(groups) and all(has_points(groups[e]) for e in groups)
-    families = {} if tuning else (paper.get("families") or {})
+    claims = {} if tuning else paper   # what the statistics judge and compare with
+    families = claims.get("families") or {}
     margin = margin_of(paper)
     scores = sweep_scores(groups)
     timings.mark("read")
@@ -1203,16 +1205,14 @@ def make_report(root, out_dir=None, window=20, paper_path=None, power_sims=20_00
         pool = get_context("fork").Pool(jobs)
         try:
             with stats.deferred(pool) as first:
-                result = statistics(groups, scores, families, {} if tuning else paper, power_sims,
-                                    margin)
+                result = statistics(groups, scores, families, claims, power_sims, margin)
         finally:
             pool.close()
             pool.join()
         if first.misses:
-            result = statistics(groups, scores, families, {} if tuning else paper, power_sims,
-                                margin)
+            result = statistics(groups, scores, families, claims, power_sims, margin)
     else:
-        result = statistics(groups, scores, families, {} if tuning else paper, power_sims, margin)
+        result = statistics(groups, scores, families, claims, power_sims, margin)
     st, pairs, judged, power_data, eval_bands = result
     timings.mark("statistics")
 
