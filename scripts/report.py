@@ -2,7 +2,7 @@
 """Figures, tables and verdicts of a sweep, from its run folders only.
 
     /usr/bin/python3 scripts/report.py results/paper10 [--out DIR] [--window 20]
-                                       [--paper experiments/paper_results.yaml]
+                                       [--paper CLAIMS] [--numbers NUMBERS]
                                        [--jobs N] [--no-cache] [--from-aggregates]
 
 Writes to <sweep>/report/ (or --out):
@@ -35,13 +35,15 @@ Writes to <sweep>/report/ (or --out):
   table2.md/.tex           parameter counts, ours beside the paper's
   paper_comparison.md      the paper's numbers beside ours, the verdict rule and the verdicts
   report.md                all of the above on one page;  stats.json  the numbers, as data
-The claims file (--paper; experiments/protocol_v2.yaml for the v2 study) gives families of
+The claims file (--paper; by default the sweep's entry in experiments/claims.yaml, so
+experiments/protocol_v2.yaml for the v2 study) gives families of
 claims with a measure (scripts/metrics.py MEASURES: performance, efficiency, area) and kinds
 (better, no_difference, less_std, matches_or_beats), the TOST margin (`margin:`, top level or
 per family; default [0.36, 0.64]); the family `out_of_sample` (or `out_of_sample: true`) and
 its environments are reported apart, "not used to form hypotheses"; the family `shaping` (or
 `reward_shaping: potential`) is judged on potential-shaped runs only, every other family never
-on them.
+on them. The paper's own numbers (final scores, Table 2) come from --numbers
+(experiments/paper_results.yaml), whichever claims file is judged.
 Runs that are missing, unfinished, diverged or whose files disagree with their summary.json
 (excluded) are listed with the reason, never silently dropped; tables and intervals use the
 completed, consistent runs and say how many; the claims' tests also count each diverged run, as
@@ -78,6 +80,9 @@ import stats  # noqa: E402
 BASELINE = "mlp"
 PRIMARY = mt.MEASURES["performance"]["primary"]
 PAIRWISE_METRICS = [PRIMARY] + mt.MEASURES["performance"]["secondary"]
+EXPERIMENTS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "experiments")
+PAPER_NUMBERS = os.path.join(EXPERIMENTS, "paper_results.yaml")
+CLAIMS_INDEX = os.path.join(EXPERIMENTS, "claims.yaml")
 CI_METRICS = PAIRWISE_METRICS
 
 
@@ -179,8 +184,22 @@ def p_note(sizes):
 def iqm_note(counts):
     """What the IQM cuts at the run counts of this table."""
     parts = [f"n = {n}: {stats.iqm_trimmed(n)} per side" for n in sorted(set(counts)) if n]
-    return ("IQM = scipy.stats.trim_mean(x, 0.25), which cuts int(n/4) runs from each end ("
-            + "; ".join(parts) + ")")
+    return ("IQM = scipy.stats.trim_mean(x, 0.25), which cuts int(n/4) runs from each end"
+            + (" (" + "; ".join(parts) + ")" if parts else ""))
+
+
+def seed_ranges(seeds):
+    """'0-3, 7, 9-10' for the seeds [0, 1, 2, 3, 7, 9, 10] (any order, ints)."""
+    out, seeds = [], sorted(seeds)
+    start = prev = seeds[0]
+    for s in seeds[1:] + [None]:
+        if s is not None and s == prev + 1:
+            prev = s
+            continue
+        out.append(str(start) if start == prev else f"{start}-{prev}")
+        if s is not None:
+            start = prev = s
+    return ", ".join(out)
 
 
 # --------------------------------------------------------------------------------- statistics
@@ -539,12 +558,17 @@ def env_table(env, models, st, out_dir):
              + (" " + p_note(sizes) if p_note(sizes) else "")]
     dropped = []
     for m in model_order(models):
+        plain = {}   # status -> seeds, listed as runs of consecutive seeds
         for seed, status in sorted(st[m]["not_counted"].items()):
             if status.startswith("excluded: "):
                 dropped.append(f"- {m} seed {seed}: **excluded**: {status[10:]} (not in the "
                                f"statistics)")
             else:
-                dropped.append(f"- {m} seed {seed}: **{status}** (not in the statistics)")
+                plain.setdefault(status, []).append(seed)
+        for status, seeds in plain.items():
+            label = "seed" if len(seeds) == 1 else "seeds"
+            dropped.append(f"- {m} {label} {seed_ranges(seeds)}: **{status}** (not in the "
+                           f"statistics)")
     if dropped:
         notes.append("Runs not in the statistics:\n" + "\n".join(dropped))
     return write_table(os.path.join(out_dir, f"table_{env}"), header, rows, caption,
@@ -1162,10 +1186,31 @@ def load_input(root, window, jobs, cache, from_aggregates):
                       warn=lambda msg: print(f"report.py: {msg}", file=sys.stderr))
 
 
+def paper_numbers(claims, numbers_path):
+    """What the paper reports (its final scores per env, its Table 2 parameter counts), set
+    beside ours: the numbers file's (experiments/paper_results.yaml), overlaid by any the claims
+    file gives itself. A claims file such as experiments/protocol_v2.yaml holds claims only."""
+    numbers = (cr.read_yaml_file(numbers_path) if numbers_path and os.path.exists(numbers_path)
+               else {})
+    merged = {k: v for k, v in numbers.items() if k != "families"}
+    merged.update({k: v for k, v in claims.items() if k != "families"})
+    return merged
+
+
+def claims_file_for(root, index=CLAIMS_INDEX):
+    """The claims file that judges the sweep in `root`: experiments/claims.yaml's entry for the
+    sweep's name (root's folder name), else its default."""
+    table = cr.read_yaml_file(index)
+    name = os.path.basename(os.path.normpath(root))
+    chosen = (table.get("sweeps") or {}).get(name) or table["default"]
+    return os.path.normpath(os.path.join(os.path.dirname(index), chosen))
+
+
 def make_report(root, out_dir=None, window=20, paper_path=None, power_sims=20_000, jobs=None,
-                cache=True, from_aggregates=False, timings=None):
+                cache=True, from_aggregates=False, timings=None, numbers_path=PAPER_NUMBERS):
     """Writes the report of the sweep `root` to out_dir (default <root>/report); returns
-    out_dir. jobs: processes for reading run folders and for the statistics' cache misses
+    out_dir. paper_path: the claims file (families of claims, margin); numbers_path: the
+    paper's numbers shown beside ours (paper_numbers); jobs: processes for reading run folders and for the statistics' cache misses
     (None: cells.default_jobs);
     cache: use and update <cell>/.cell_cache.json and <root>/.stats_cache.json;
     from_aggregates: read <root>/aggregate/ (scripts/aggregate.py) instead of the run folders;
@@ -1186,6 +1231,7 @@ def make_report(root, out_dir=None, window=20, paper_path=None, power_sims=20_00
     # report judges no claim and compares nothing with the paper's scores.
     tuning = bool(groups) and all(has_points(groups[e]) for e in groups)
     claims = {} if tuning else paper   # what the statistics judge and compare with
+    numbers = paper_numbers(paper, numbers_path)
     families = claims.get("families") or {}
     margin = margin_of(paper)
     scores = sweep_scores(groups)
@@ -1301,13 +1347,13 @@ def make_report(root, out_dir=None, window=20, paper_path=None, power_sims=20_00
     parts += ["## Hyperparameters", "", table1_md, ""]
     if " / " in table1_md or paper.get("protocol") or any(has_points(m) for m in groups.values()):
         parts += [table1_models(groups, out_dir), ""]
-    parts += ["## Parameters", "", table2(groups, paper, out_dir), ""]
+    parts += ["## Parameters", "", table2(groups, numbers, out_dir), ""]
     if tuning:
         parts += ["## Claims", "", "None judged: this is a tuning sweep, which chooses each "
                   "model's hyperparameters (the grid tables above) and tests nothing; the claims "
                   "are judged on the evaluation sweep (docs/protocol.md).", ""]
     elif paper:
-        scores_md = paper_scores(groups, st, paper, out_dir)
+        scores_md = paper_scores(groups, st, numbers, out_dir)
         verdict_md = verdict_section(judged, out_dir, margin)
         power_md = power_table({f: j["family_size"] for f, j in judged.items()}, power_data,
                                out_dir, power_sims, margin)
@@ -1333,8 +1379,13 @@ def main():
     ap.add_argument("root", help="sweep folder, e.g. results/paper10")
     ap.add_argument("--out", help="output folder (default: <root>/report)")
     ap.add_argument("--window", type=int, default=20, help="moving-average window (episodes)")
-    ap.add_argument("--paper", default=os.path.join(os.path.dirname(os.path.abspath(__file__)), "..",
-                                                    "experiments", "paper_results.yaml"))
+    ap.add_argument("--paper", default=None,
+                    help="the claims file (default: the sweep's entry in experiments/claims.yaml:"
+                         " experiments/protocol_v2.yaml for the v2 sweeps, else "
+                         "experiments/paper_results.yaml)")
+    ap.add_argument("--numbers", default=PAPER_NUMBERS,
+                    help="the paper's numbers set beside ours (default: "
+                         "experiments/paper_results.yaml)")
     ap.add_argument("--jobs", type=int, default=None,
                     help=f"processes (default: the cores, at most 8, from {cells.PARALLEL_MIN_RUNS} "
                          f"runs on; 1 below)")
@@ -1346,7 +1397,8 @@ def main():
     a = ap.parse_args()
     timings = Timings()
     try:
-        out = make_report(a.root, a.out, a.window, a.paper,
+        out = make_report(a.root, a.out, a.window, a.paper or claims_file_for(a.root),
+                          numbers_path=a.numbers,
                           jobs=None if a.jobs is None else max(1, a.jobs), cache=not a.no_cache,
                           from_aggregates=a.from_aggregates, timings=timings)
     except cr.PlanError as e:

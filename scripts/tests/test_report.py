@@ -319,7 +319,29 @@ def test_a_cell_without_completed_runs_gives_no_data(sweep):
     assert claim["verdict"] == "no data" and claim["robust"] == "n/a"
     assert s["families"]["paper_performance"]["family_size"] == 1      # only mlp vs cheb8 left
     table = open(os.path.join(out, "table_cartpole.md")).read()
-    assert "cheb4 seed 0: **interrupted** (not in the statistics)" in table
+    assert "cheb4 seeds 0-2: **interrupted** (not in the statistics)" in table
+
+
+def test_seed_ranges_collapse_consecutive_seeds():
+    assert report.seed_ranges([3]) == "3"
+    assert report.seed_ranges([10, 0, 1, 2, 3, 7, 9]) == "0-3, 7, 9-10"
+    assert report.seed_ranges(list(range(30))) == "0-29"
+
+
+def test_a_claims_file_without_numbers_still_shows_the_papers(sweep, tmp_path):
+    claims = {k: v for k, v in report.cr.read_yaml_file(PAPER).items()
+              if k in ("families", "margin")}
+    path = tmp_path / "claims.yaml"
+    path.write_text(json.dumps(claims))
+    out = report.make_report(sweep, str(tmp_path / "r"), paper_path=str(path), power_sims=2000)
+    table2 = open(os.path.join(out, "table2.md")).read()
+    row = next(line for line in table2.splitlines() if line.startswith("| CartPole-v1 | mlp |"))
+    assert row.split("|")[4].strip() == "4610"      # the paper's Table 2 column
+    scores = open(os.path.join(out, "paper_scores.md")).read()
+    assert "250.5" in scores and "347.9" in scores
+    alone = report.make_report(sweep, str(tmp_path / "n"), paper_path=str(path), power_sims=2000,
+                               numbers_path=None)
+    assert "250.5" not in open(os.path.join(alone, "paper_scores.md")).read()
 
 
 def test_report_on_an_empty_folder_fails_clearly(tmp_path):
@@ -417,3 +439,19 @@ def test_committed_claims_file_is_well_formed():
             assert c["kind"] in report.KINDS and c["env"] in cr.ENVS and c["x"] != c["y"]
             assert c["text"] and ("x_within" not in c or fam["measure"] == "efficiency")
     assert len(ids) == len(set(ids))
+
+
+def test_each_sweep_is_judged_by_the_claims_declared_for_it(tmp_path):
+    protocol = os.path.join(ROOT, "experiments", "protocol_v2.yaml")
+    assert report.claims_file_for("results/v2") == os.path.normpath(protocol)
+    assert report.claims_file_for("/some/where/v2_shaping/") == os.path.normpath(protocol)
+    assert report.claims_file_for("results/paper10") == os.path.normpath(PAPER)
+    index = report.cr.read_yaml_file(report.CLAIMS_INDEX)
+    for name in [None] + list(index["sweeps"]):       # every entry names a file that is there
+        path = report.claims_file_for(name or "results/not_listed")
+        assert os.path.isfile(path), path
+        assert "families" in report.cr.read_yaml_file(path)
+    own = tmp_path / "claims.yaml"
+    own.write_text("default: a.yaml\nsweeps: {mine: b.yaml}\n")
+    assert report.claims_file_for("x/mine", str(own)) == str(tmp_path / "b.yaml")
+    assert report.claims_file_for("x/other", str(own)) == str(tmp_path / "a.yaml")
