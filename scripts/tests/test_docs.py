@@ -57,6 +57,48 @@ def test_the_doc_quotes_the_verdict_rule():
     assert words(rule) in words(doc_text())
 
 
+V2_REPORTS = ["results/v2/report/stats.json", "results/v2_shaping/report/stats.json"]
+CLAIM_REF = re.compile(r"`([a-z0-9_]+)`:\s+\*\*([^*]+)\*\*")
+
+
+def v2_verdicts():
+    """{claim id: (verdict, robust)} of every claim the v2 reports judged (a claim with no
+    data in one sweep, such as the shaping claim in results/v2, is taken from the other)."""
+    import json
+    out = {}
+    for path in V2_REPORTS:
+        families = json.loads(read(path))["families"]
+        for fam in families.values():
+            for cid, c in fam["claims"].items():
+                if c["verdict"] in ("no data", "not run"):
+                    continue
+                assert cid not in out, f"{cid} judged in two v2 reports"
+                out[cid] = (c["verdict"], c["robust"])
+    return out
+
+
+def test_the_doc_quotes_the_v2_rule():
+    """The rule the v2 report applied, at protocol_v2.yaml's margin, verbatim."""
+    import json
+    def words(text):
+        return " ".join(text.replace("\n>", "\n").split())
+    rule = json.loads(read(V2_REPORTS[0]))["rule"]
+    assert words(rule) in words(doc_text())
+
+
+def test_verdict_words_the_doc_names_are_the_reports():
+    """Prose that names a claim by its id, `claim_id`: **verdict** (or **verdict, robust**),
+    says what the v2 report says."""
+    verdicts = v2_verdicts()
+    named = [(cid, said) for cid, said in CLAIM_REF.findall(doc_text()) if cid in verdicts]
+    assert len(named) >= 10
+    for cid, said in named:
+        verdict, robust = verdicts[cid]
+        said = " ".join(said.split())        # the doc's line breaks
+        assert said in (verdict, f"{verdict}, {robust}"), \
+            f"the doc says {cid} is {said!r}; the report: {verdict!r}, {robust!r}"
+
+
 def test_the_doc_has_marked_tables():
     kinds = [k for k, _, rows in marked_tables() if rows]
     assert kinds.count("copied") >= 5 and kinds.count("numbers") >= 3
