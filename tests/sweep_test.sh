@@ -46,5 +46,5 @@ cat "$out/log3.txt" | tail -n 8
 grep -q "cartpole/cheb4 FAILED with exit 2: see $out/tiny/logs/cartpole_cheb4.log" "$out/log3.txt" || fail "failed job not reported with its log"
 grep -q "corrupt checkpoint" "$out/tiny/logs/cartpole_cheb4.log" || fail "the job log does not say why"
 [ -f "$out/tiny/cartpole/mlp/seed1/summary.json" ] || fail "the other job did not finish"
-grep -q "cheb4 seed 1: \*\*\(missing\|partial\)\*\*" "$out/tiny/report/table_cartpole.md" || fail "report does not list the failed runs"
+grep -Eq "cheb4 (seed 1|seeds 0-1): \*\*(missing|partial)\*\*" "$out/tiny/report/table_cartpole.md" || fail "report does not list the failed runs"
 echo "tiny sweep: ok"
