@@ -61,6 +61,7 @@ of scripts/aggregate.py instead of the run folders (same tables, verdicts and fi
 import argparse
 import hashlib
 import importlib.metadata
+import itertools
 import json
 import math
 import os
@@ -190,15 +191,10 @@ def iqm_note(counts):
 
 def seed_ranges(seeds):
     """'0-3, 7, 9-10' for the seeds [0, 1, 2, 3, 7, 9, 10] (any order, ints)."""
-    out, seeds = [], sorted(seeds)
-    start = prev = seeds[0]
-    for s in seeds[1:] + [None]:
-        if s is not None and s == prev + 1:
-            prev = s
-            continue
-        out.append(str(start) if start == prev else f"{start}-{prev}")
-        if s is not None:
-            start = prev = s
+    out = []
+    for _, run in itertools.groupby(enumerate(sorted(seeds)), key=lambda t: t[1] - t[0]):
+        run = [s for _, s in run]
+        out.append(str(run[0]) if len(run) == 1 else f"{run[0]}-{run[-1]}")
     return ", ".join(out)
 
 
@@ -1210,8 +1206,8 @@ def make_report(root, out_dir=None, window=20, paper_path=None, power_sims=20_00
                 cache=True, from_aggregates=False, timings=None, numbers_path=PAPER_NUMBERS):
     """Writes the report of the sweep `root` to out_dir (default <root>/report); returns
     out_dir. paper_path: the claims file (families of claims, margin); numbers_path: the
-    paper's numbers shown beside ours (paper_numbers); jobs: processes for reading run folders and for the statistics' cache misses
-    (None: cells.default_jobs);
+    paper's numbers shown beside ours (paper_numbers); jobs: processes for reading run folders
+    and for the statistics' cache misses (None: cells.default_jobs);
     cache: use and update <cell>/.cell_cache.json and <root>/.stats_cache.json;
     from_aggregates: read <root>/aggregate/ (scripts/aggregate.py) instead of the run folders;
     timings: a Timings to mark the phases in."""

@@ -88,6 +88,19 @@ TEST_CASE("sweep ETA: finished jobs calibrate the cost model for the jobs not st
   CHECK(remaining_seconds(plan({p1, p2}), 1) == Approx(110));
 }
 
+TEST_CASE("sweep ETA: a long curve is read from its end", "[config][sweep][eta]") {
+  test::TempDir tmp;
+  // 2,000 episodes (~120 KB, many of the reader's blocks) of 100 steps at 0.01 s per step,
+  // budget 3,000 episodes: 1,000 more of 100 steps, 1,000 s - only from its very last row.
+  const auto run = run_folder(tmp.path(), "long", 2000, 100, 0.01);
+  CHECK(remaining_seconds(plan({job("cartpole", 300000, 3000, {run})}), 1) == Approx(1000));
+  const auto done = run_folder(tmp.path(), "done", 2000, 100, 0.01, "completed");
+  const auto pending = job("cartpole", 1000, 0, {(tmp.path() / "never").string()}, 40);
+  // The finished job took 2,000 s (its last row's wall_s) for an estimate of 1,000 s: x2.
+  CHECK(remaining_seconds(plan({job("cartpole", 200000, 0, {done}, 1000), pending}), 1) ==
+        Approx(80));
+}
+
 TEST_CASE("sweep ETA: the plan's estimate until a run has a pace, 0 when all are done",
           "[config][sweep][eta]") {
   test::TempDir tmp;

@@ -1,7 +1,9 @@
-"""docs/reproduction.md (and docs/performance.md's copied tables) against the regenerated reports: the verdict rule is quoted verbatim,
-copied tables are still what the reports say, composed tables use only the reports' numbers,
-and every figure and report file it points to exists."""
+"""docs/reproduction.md (and docs/performance.md's copied tables) against the regenerated
+reports: the verdict rules are quoted verbatim, copied tables are still what the reports say,
+composed tables use only the reports' numbers, verdict words given to a claim id are the
+report's, and every figure and report file it points to exists."""
 
+import json
 import os
 import re
 import sys
@@ -27,6 +29,11 @@ def read(path):
         return f.read()
 
 
+def quoted_words(text):
+    """Text as words, the doc's '> ' quote marks and line breaks dropped."""
+    return " ".join(text.replace("\n>", "\n").split())
+
+
 def marked_tables():
     """[(kind, [source paths], [table rows])] for every marker in the doc (and in
     docs/performance.md, which copies the studies' measured compute)."""
@@ -49,12 +56,9 @@ def marked_tables():
 def test_the_doc_quotes_the_verdict_rule():
     """The rule the committed 10-seed report applied (its stats.json), which is stats.verdict_rule
     for its margin and claim kinds (a report quotes the clauses of the kinds it judges)."""
-    def words(text):
-        return " ".join(text.replace("\n>", "\n").split())
-    import json
     rule = json.loads(read("results/paper10/report/stats.json"))["rule"]
     assert rule == stats.verdict_rule(stats.MARGIN, ("better", "equal"))
-    assert words(rule) in words(doc_text())
+    assert quoted_words(rule) in quoted_words(doc_text())
 
 
 V2_REPORTS = ["results/v2/report/stats.json", "results/v2_shaping/report/stats.json"]
@@ -64,7 +68,6 @@ CLAIM_REF = re.compile(r"`([a-z0-9_]+)`:\s+\*\*([^*]+)\*\*")
 def v2_verdicts():
     """{claim id: (verdict, robust)} of every claim the v2 reports judged (a claim with no
     data in one sweep, such as the shaping claim in results/v2, is taken from the other)."""
-    import json
     out = {}
     for path in V2_REPORTS:
         families = json.loads(read(path))["families"]
@@ -79,11 +82,8 @@ def v2_verdicts():
 
 def test_the_doc_quotes_the_v2_rule():
     """The rule the v2 report applied, at protocol_v2.yaml's margin, verbatim."""
-    import json
-    def words(text):
-        return " ".join(text.replace("\n>", "\n").split())
     rule = json.loads(read(V2_REPORTS[0]))["rule"]
-    assert words(rule) in words(doc_text())
+    assert quoted_words(rule) in quoted_words(doc_text())
 
 
 def test_verdict_words_the_doc_names_are_the_reports():

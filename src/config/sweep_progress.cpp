@@ -6,6 +6,7 @@
 #include <fstream>
 #include <regex>
 #include <sstream>
+#include <utility>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -29,17 +30,32 @@ std::vector<std::string> split(const std::string& s, char sep) {
 }
 
 // The last `n` data rows of a curve.csv (rows starting with a digit; a torn last line that
-// does not parse is ignored).
+// does not parse is ignored), read from the file's end: a finished run's curve has thousands
+// of rows, and the ETA, recomputed every few seconds over a whole sweep, needs one or twenty.
 std::vector<std::vector<double>> last_rows(const fs::path& curve, std::size_t n) {
-  std::ifstream in(curve);
-  std::vector<std::string> lines;
-  std::string line;
-  while (std::getline(in, line)) {
-    if (!line.empty() && std::isdigit(static_cast<unsigned char>(line[0])) != 0) {
-      lines.push_back(line);
-      if (lines.size() > n) lines.erase(lines.begin());
-    }
+  std::ifstream in(curve, std::ios::binary);
+  if (!in) return {};
+  in.seekg(0, std::ios::end);
+  std::streamoff pos = in.tellg();
+  constexpr std::streamoff kBlock = 8192;
+  std::string tail;
+  // n + 1 line breaks: n whole rows after the first, possibly cut, line of the tail.
+  while (pos > 0 && std::count(tail.begin(), tail.end(), '\n') <= static_cast<std::ptrdiff_t>(n)) {
+    const std::streamoff take = std::min(kBlock, pos);
+    pos -= take;
+    std::string block(static_cast<std::size_t>(take), '\0');
+    in.seekg(pos);
+    in.read(block.data(), take);
+    tail.insert(0, block);
   }
+  std::vector<std::string> lines;
+  bool first = pos > 0;  // the tail's first line may be cut by the block boundary
+  for (auto& l : split(tail, '\n')) {
+    if (!std::exchange(first, false) && !l.empty() &&
+        std::isdigit(static_cast<unsigned char>(l[0])) != 0)
+      lines.push_back(std::move(l));
+  }
+  if (lines.size() > n) lines.erase(lines.begin(), lines.end() - static_cast<std::ptrdiff_t>(n));
   std::vector<std::vector<double>> rows;
   for (const auto& l : lines) {
     std::vector<double> r;
