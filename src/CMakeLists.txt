@@ -28,6 +28,7 @@ add_library(chdqn_core STATIC
   nets/features.cpp
   nets/feature_map.cpp
   nets/mlp_kernels.cpp
+  nets/sgemm_haswell.cpp
   nets/fused_mlp.cpp
   nets/batched_linear.cpp
   nets/q_network.cpp

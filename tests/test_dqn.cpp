@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "config/yaml_config.h"
+#include "core/runtime.h"
 #include "dqn/dqn_state.h"
 #include "dqn/network_options.h"
 #include "dqn/train.h"
@@ -124,6 +125,7 @@ RunConfig cartpole(const fs::path& out, const std::string& model = "mlp") {
 }  // namespace
 
 TEST_CASE("FlatAdam computes exactly what torch::optim::Adam does", "[dqn][adam]") {
+  set_compute_threads(1);  // the fused step is used with one LibTorch thread
   torch::manual_seed(0);
   QNetwork a(QNetworkOptions(4, 2).hidden({16, 16}));
   auto b = std::dynamic_pointer_cast<QNetworkImpl>(a->clone());
@@ -140,6 +142,7 @@ TEST_CASE("FlatAdam computes exactly what torch::optim::Adam does", "[dqn][adam]
     (b->forward(x) - y).square().mean().backward();
     reference.step();
   }
+  if (__builtin_cpu_supports("avx512f")) CHECK(adam.fused());  // the fused pass was checked
   const auto pa = a->parameters();
   const auto pb = b->parameters();
   for (std::size_t i = 0; i < pa.size(); ++i) CHECK(torch::equal(pa[i], pb[i]));

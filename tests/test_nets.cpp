@@ -1,7 +1,12 @@
 // Module tests for the feature maps and Q-networks ([NET]): values against closed forms,
 // gradients against analytic derivatives, layout against the paper's Phi(s), clone and
 // save/load, seeding, parameter counts, and population members equal to single networks.
+#include <dlfcn.h>
+
 #include <cmath>
+#include <cstring>
+#include <random>
+#include <string>
 #include <filesystem>
 #include <limits>
 #include <numbers>
@@ -22,6 +27,8 @@
 #include "nets/flat_parameters.h"
 #include "nets/fused_mlp.h"
 #include "nets/mlp_kernels.h"
+#include "nets/sgemm_haswell.h"
+#include "core/runtime.h"
 #include "nets/param_table.h"
 #include "nets/q_network.h"
 #include "test_util.h"
@@ -464,6 +471,135 @@ TEST_CASE("fast implementation: the kernels compute what LibTorch's bmm / baddbm
   auto gr = grad.clone();
   kernels::relu_backward_inplace(gr.data_ptr<float>(), ref.data_ptr<float>(), 5);
   CHECK(same(gr, torch::threshold_backward(grad, ref, 0)));
+}
+
+namespace {
+
+// The process's sgemm_ (the function LibTorch calls), column-major as BLAS sees it.
+void blas_sgemm(char ta, char tb, int64_t m, int64_t n, int64_t k, const float* a, int64_t lda,
+                const float* b, int64_t ldb, float beta, float* c, int64_t ldc) {
+  using Fn = void (*)(const char*, const char*, const int*, const int*, const int*, const float*,
+                      const float*, const int*, const float*, const int*, const float*, float*,
+                      const int*);
+  static const auto fn = reinterpret_cast<Fn>(dlsym(RTLD_DEFAULT, "sgemm_"));
+  REQUIRE(fn != nullptr);
+  const int mi = static_cast<int>(m), ni = static_cast<int>(n), ki = static_cast<int>(k);
+  const int la = static_cast<int>(lda), lb = static_cast<int>(ldb), lc = static_cast<int>(ldc);
+  const float alpha = 1.0F;
+  fn(&ta, &tb, &mi, &ni, &ki, &alpha, a, &la, b, &lb, &beta, c, &lc);
+}
+
+// Whether the loaded BLAS is the one sgemm_haswell reproduces (OpenBLAS 0.3.21, Haswell kernels).
+bool openblas_haswell() {
+  using Str = char* (*)();
+  const auto core = reinterpret_cast<Str>(dlsym(RTLD_DEFAULT, "openblas_get_corename"));
+  const auto config = reinterpret_cast<Str>(dlsym(RTLD_DEFAULT, "openblas_get_config"));
+  if (core == nullptr || config == nullptr) return false;
+  return std::string(core()) == "Haswell" && std::string(config()).find("0.3.21") != std::string::npos;
+}
+
+bool same_bits(const std::vector<float>& a, const std::vector<float>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0;
+}
+
+}  // namespace
+
+TEST_CASE("fast implementation: sgemm_haswell gives OpenBLAS's Haswell sgemm bits", "[nets][fast]") {
+  if (!sgemm_haswell::supported() || !openblas_haswell()) {
+    WARN("no AVX-512 or not OpenBLAS 0.3.21 with Haswell kernels: the emulation is not used here");
+    return;
+  }
+  set_compute_threads(1);  // one BLAS thread: the only case the emulation covers
+  std::mt19937 gen(7);
+  std::normal_distribution<float> normal;
+  auto fill = [&](std::vector<float>& v) {
+    for (float& x : v) x = normal(gen) * std::exp2(static_cast<float>(gen() % 16) - 8.0F);
+  };
+  // The networks' shapes (batch 64 or 1; 2-625 features; 64 / 128 hidden; 2-5 actions), the
+  // driver's blocking edges (contraction above Q = 320 and 2 Q, rows above P = 320), and random.
+  std::vector<std::array<int64_t, 3>> shapes = {
+      {64, 2, 64},   {64, 10, 64},   {64, 64, 64},  {64, 64, 3},   {64, 54, 128}, {64, 128, 128},
+      {64, 128, 3},  {64, 625, 64},  {64, 64, 5},   {1, 64, 3},    {1, 54, 128},  {1, 625, 64},
+      {64, 321, 17}, {64, 641, 24},  {64, 700, 9},  {20, 30, 333}, {70, 12, 700}, {64, 6, 128}};
+  std::uniform_int_distribution<int64_t> size(1, 140), depth(1, 700);
+  for (int t = 0; t < 150; ++t) shapes.push_back({size(gen), depth(gen), size(gen)});
+  for (const auto& [m, k, n] : shapes) {
+    CAPTURE(m, k, n);
+    std::vector<float> a(m * k), w(k * n), bias(n), g(m * n);
+    fill(a), fill(w), fill(bias), fill(g);
+    // Forward, baddbmm(bias, a, w): sgemm("N", "N", n, m, k, w, a) on a bias-filled result.
+    std::vector<float> expected(m * n), mine(m * n), scalar(m * n);
+    for (int64_t i = 0; i < m; ++i) std::copy_n(bias.data(), n, expected.data() + i * n);
+    blas_sgemm('N', 'N', n, m, k, w.data(), n, a.data(), k, 1.0F, expected.data(), n);
+    const auto forward = sgemm_haswell::make_plan(m, n);
+    sgemm_haswell::gemm(forward, k, a.data(), k, 1, w.data(), n, bias.data(), mine.data());
+    sgemm_haswell::gemm_scalar(m, n, k, a.data(), k, 1, w.data(), n, bias.data(), scalar.data());
+    CHECK(same_bits(mine, expected));
+    CHECK(same_bits(scalar, expected));
+    // Weight gradient a^T g: sgemm("N", "T", n, k, m, g, a), beta = 0.
+    std::vector<float> gw_expected(k * n), gw(k * n);
+    blas_sgemm('N', 'T', n, k, m, g.data(), n, a.data(), k, 0.0F, gw_expected.data(), n);
+    sgemm_haswell::gemm(sgemm_haswell::make_plan(k, n), m, a.data(), 1, k, g.data(), n, nullptr,
+                        gw.data());
+    CHECK(same_bits(gw, gw_expected));
+    // Input gradient g w^T: sgemm("T", "N", k, m, n, w, g), with w transposed for the loops.
+    std::vector<float> gi_expected(m * k), gi(m * k), wt(n * k);
+    blas_sgemm('T', 'N', k, m, n, w.data(), n, g.data(), n, 0.0F, gi_expected.data(), k);
+    sgemm_haswell::transpose(w.data(), k, n, wt.data());
+    for (int64_t j = 0; j < k; ++j) {
+      for (int64_t p = 0; p < n; ++p) REQUIRE(wt[p * k + j] == w[j * n + p]);
+    }
+    sgemm_haswell::gemm(sgemm_haswell::make_plan(m, k), n, g.data(), n, 1, wt.data(), k, nullptr,
+                        gi.data());
+    CHECK(same_bits(gi, gi_expected));
+    // The epilogues are the separate ReLU and ReLU-gradient loops, fused.
+    std::vector<float> relu_expected = expected, relu_mine(m * n);
+    kernels::relu_inplace(relu_expected.data(), m * n);
+    sgemm_haswell::gemm(forward, k, a.data(), k, 1, w.data(), n, bias.data(), relu_mine.data(),
+                        sgemm_haswell::Epilogue::kRelu);
+    CHECK(same_bits(relu_mine, relu_expected));
+    std::vector<float> y = a, grad_expected = gi_expected, grad_mine(m * k);
+    for (std::size_t i = 0; i < y.size(); i += 3) y[i] = i % 2 == 0 ? 0.0F : -0.0F;  // ReLU zeros
+    kernels::relu_inplace(y.data(), m * k);
+    kernels::relu_backward_inplace(grad_expected.data(), y.data(), m * k);
+    sgemm_haswell::gemm(sgemm_haswell::make_plan(m, k), n, g.data(), n, 1, wt.data(), k, nullptr,
+                        grad_mine.data(), sgemm_haswell::Epilogue::kReluGrad, y.data());
+    CHECK(same_bits(grad_mine, grad_expected));
+  }
+  // And the kernels:: functions use it above the naive threshold (their results are checked
+  // against LibTorch in the test above and by the training-curve tests).
+  CHECK(kernels::forward_path(64, 64, 64) == kernels::ProductPath::kEmulated);
+  CHECK(kernels::forward_path(64, 64, 3) == kernels::ProductPath::kEmulated);
+  CHECK(kernels::forward_path(2, 3, 2) == kernels::ProductPath::kNaive);
+}
+
+TEST_CASE("sgemm_haswell: the split elements follow the kernel's tiles", "[nets][fast]") {
+  // Result 64 x 64 (the BLAS call's M = N = 64): kernel calls of 12 columns (our rows) x 5, then
+  // 4. In a 12-row group the left six rows sum their first and last 8-column panels in two
+  // chains (H_m8n6, T_m8n6) and the right six none; the last 4 rows (m8n4) every panel.
+  const auto split = sgemm_haswell::split_map(64, 64);
+  auto at = [&](int64_t i, int64_t j) { return split[i * 64 + j] != 0; };
+  for (int64_t i = 0; i < 60; ++i) {
+    const bool left = i % 12 < 6;
+    CAPTURE(i);
+    CHECK(at(i, 0) == left);
+    CHECK(at(i, 7) == left);
+    CHECK_FALSE(at(i, 8));
+    CHECK_FALSE(at(i, 55));
+    CHECK(at(i, 56) == left);
+    CHECK(at(i, 63) == left);
+  }
+  for (int64_t i = 60; i < 64; ++i) {
+    for (int64_t j = 0; j < 64; ++j) CHECK(at(i, j));
+  }
+  // Below 8 columns (the BLAS call's M < 8) there is no 8-row panel: one chain everywhere.
+  const auto narrow = sgemm_haswell::split_map(64, 5);
+  CHECK(std::count(narrow.begin(), narrow.end(), 1) == 0);
+  // Contraction blocks: Q = 320; a remainder between Q and 2 Q is halved (multiple of 8).
+  using Blocks = std::vector<std::pair<int64_t, int64_t>>;
+  CHECK(sgemm_haswell::depth_blocks(320) == Blocks{{0, 320}});
+  CHECK(sgemm_haswell::depth_blocks(625) == Blocks{{0, 312}, {312, 313}});
+  CHECK(sgemm_haswell::depth_blocks(700) == Blocks{{0, 320}, {320, 192}, {512, 188}});
 }
 
 TEST_CASE("fast implementation: the bias gradient's sum is LibTorch's, in its order",

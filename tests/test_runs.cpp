@@ -19,6 +19,7 @@
 #include <nlohmann/json.hpp>
 
 #include "config/yaml_config.h"
+#include "core/runtime.h"
 #include "core/dir_lock.h"
 #include "dqn/dqn_state.h"
 #include "dqn/run.h"
@@ -664,6 +665,7 @@ TEST_CASE("the Huber loss on the TD error equals torch::huber_loss, values and g
 
 TEST_CASE("FlatAdam computes exactly what torch::optim::Adam does for a population of 3",
           "[runs][adam]") {
+  set_compute_threads(1);  // the fused step is used with one LibTorch thread
   torch::manual_seed(0);
   const int64_t k = 3;
   QNetwork a(QNetworkOptions(4, 2).hidden({16, 16}).population(k));
@@ -682,6 +684,7 @@ TEST_CASE("FlatAdam computes exactly what torch::optim::Adam does for a populati
     (b->forward(x) - y).square().mean({1, 2}).sum().backward();
     reference.step();
   }
+  if (__builtin_cpu_supports("avx512f")) CHECK(adam.fused());  // the fused pass was checked
   const auto pa = a->parameters();
   const auto pb = b->parameters();
   REQUIRE(pa.size() == pb.size());

@@ -2,9 +2,14 @@
 // torch::optim::Adam (LibTorch 1.13, no weight decay, no amsgrad) - the same ops in the same
 // order, so it produces the same numbers (tests/test_dqn.cpp checks bit equality) - but as one
 // handful of ops on the whole [K, P] buffer instead of a handful per parameter tensor.
+//
+// On an AVX-512 CPU with one LibTorch thread the step is one fused pass over the buffers that
+// performs those ops' float operations element by element, used only after it has reproduced
+// the ops' bits on random data of the buffer's size (first step; otherwise the ops).
 #pragma once
 
 #include <cstdint>
+#include <optional>
 
 #include <torch/types.h>
 
@@ -21,6 +26,13 @@ struct FlatAdamOptions {
 
 class FlatAdam {
  public:
+  // The fused pass's view of LibTorch's kernels (dqn/flat_adam.cpp): whether its build fused
+  // the multiply-adds of the two moment updates.
+  struct Kernel {
+    bool m_fma = false;
+    bool v_fma = false;
+  };
+
   FlatAdam(FlatParameters& params, FlatAdamOptions options);
   void step();
 
@@ -28,10 +40,13 @@ class FlatAdam {
   torch::Tensor& exp_avg() { return exp_avg_; }        // [K, P]
   torch::Tensor& exp_avg_sq() { return exp_avg_sq_; }  // [K, P]
   void set_steps(int64_t steps) { step_ = steps; }
+  bool fused() const { return kernel_.has_value(); }  // after the first step()
 
  private:
   FlatParameters& params_;
   FlatAdamOptions options_;
+  std::optional<Kernel> kernel_;
+  bool kernel_chosen_ = false;
   torch::Tensor exp_avg_;
   torch::Tensor exp_avg_sq_;
   int64_t step_ = 0;

@@ -65,10 +65,19 @@ const ReplayBatch& ReplayMemory::sample(std::span<Rng> rngs) {
   int64_t* baction = batch_.action.data_ptr<int64_t>();
   float* breward = batch_.reward.data_ptr<float>();
   bool* bterm = batch_.terminated.data_ptr<bool>();
+  rows_.resize(static_cast<std::size_t>(batch_size_));
   for (int64_t k = 0; k < population_; ++k) {
+    // The member's draws first (in order), their rows fetched into cache while the rest are
+    // drawn: the copies below then seldom wait for memory.
     for (int64_t b = 0; b < batch_size_; ++b) {
       const int64_t row =
           k * capacity_ + static_cast<int64_t>(rngs[k].uniform_int(static_cast<uint64_t>(size_)));
+      rows_[b] = row;
+      __builtin_prefetch(phi + row * feature_dim_);
+      __builtin_prefetch(next_phi + row * feature_dim_);
+    }
+    for (int64_t b = 0; b < batch_size_; ++b) {
+      const int64_t row = rows_[b];
       const int64_t out = k * batch_size_ + b;
       std::memcpy(bphi + out * feature_dim_, phi + row * feature_dim_, nbytes);
       std::memcpy(bnext + out * feature_dim_, next_phi + row * feature_dim_, nbytes);

@@ -10,6 +10,7 @@
 
 #include <cstdint>
 #include <span>
+#include <vector>
 
 #include <torch/types.h>
 
@@ -64,6 +65,7 @@ class ReplayMemory {
   int64_t position_ = 0;
   torch::Tensor phi_, next_phi_, action_, reward_, terminated_;
   ReplayBatch batch_;
+  std::vector<int64_t> rows_;  // sample()'s draws for one member
 };
 
 }  // namespace chdqn

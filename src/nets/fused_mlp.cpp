@@ -94,8 +94,7 @@ void forward_all(const float* x, int64_t k_pop, int64_t batch, const std::vector
         out = pingpong.data() + (l % 2) * batch * widest;
       }
       kernels::linear_forward(batch, L.in, L.out, in, L.weight + k * L.weight_stride,
-                              L.bias + k * L.bias_stride, out);
-      if (l != last) kernels::relu_inplace(out, batch * L.out);
+                              L.bias + k * L.bias_stride, out, /*relu=*/l != last);
       in = out;
     }
   }
@@ -184,11 +183,11 @@ void backward_all(const float* x, const float* acts, int64_t k_pop, int64_t batc
     sink(li, s.weight_grad.data(), s.bias_grad.data());
     if (li == 0 && dx == nullptr) break;
     float* g_in = li == 0 ? dx : buffers[li % 2];
-    for (int64_t k = 0; k < k_pop; ++k) {
+    for (int64_t k = 0; k < k_pop; ++k) {  // through layer li - 1's ReLU unless li = 0
       kernels::matmul_a_bt(batch, L.out, L.in, g + k * batch * L.out,
-                           L.weight + k * L.weight_stride, g_in + k * batch * L.in);
+                           L.weight + k * L.weight_stride, g_in + k * batch * L.in,
+                           li > 0 ? input + k * batch * L.in : nullptr);
     }
-    if (li > 0) kernels::relu_backward_inplace(g_in, input, k_pop * batch * L.in);
     g = g_in;
   }
 }

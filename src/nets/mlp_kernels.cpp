@@ -5,8 +5,15 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
+#include <map>
+#include <random>
 #include <stdexcept>
 #include <string_view>
+#include <tuple>
+#include <vector>
+
+#include "nets/sgemm_haswell.h"
 
 namespace chdqn::kernels {
 namespace {
@@ -27,6 +34,10 @@ SgemmFn sgemm() {
   return fn;
 }
 
+// Element-wise loops whose lanes are independent (each element's operations in the same order
+// whatever the vector width) are built for AVX-512 as well as the baseline, picked at load time.
+#define CHDQN_VECTOR_CLONES __attribute__((target_clones("avx512f", "default")))
+
 // LibTorch's threshold below which bmm / baddbmm use their own loop instead of BLAS.
 constexpr int64_t kNaiveBelow = 400;
 
@@ -39,32 +50,129 @@ void call_sgemm(char ta, char tb, int64_t mc, int64_t nc, int64_t kc, const floa
   sgemm()(&ta, &tb, &m, &n, &k, &alpha, a, &la, b, &lb, &beta, c, &lc);
 }
 
+// The three products, each as the BLAS call LibTorch makes for it.
+enum class Product { kForward, kAtB, kABt };
+
+// Row-major c[m, n] = bias + a[m, k] @ w[k, n]                    (baddbmm_out_cpu)
+void blas_forward(int64_t m, int64_t k, int64_t n, const float* a, const float* w,
+                  const float* bias, float* c) {
+  for (int64_t i = 0; i < m; ++i) std::copy_n(bias, n, c + i * n);
+  // Row-major C = A W is column-major C^T = W^T A^T: sgemm("N", "N", n, m, k, W, A).
+  call_sgemm('N', 'N', n, m, k, w, n, a, k, 1.0F, c, n);
+}
+// c[k, n] = a[m, k]^T @ g[m, n]: bmm(a^T, g), contraction m.
+void blas_at_b(int64_t m, int64_t k, int64_t n, const float* a, const float* g, float* c) {
+  call_sgemm('N', 'T', n, k, m, g, n, a, k, 0.0F, c, n);
+}
+// c[m, k] = g[m, n] @ w[k, n]^T: bmm(g, w^T), contraction n.
+void blas_a_bt(int64_t m, int64_t n, int64_t k, const float* g, const float* w, float* c) {
+  call_sgemm('T', 'N', k, m, n, w, n, g, n, 0.0F, c, k);
+}
+
+// The emulation's view of the products (C[rows, cols], contraction depth).
+struct Emulated {
+  sgemm_haswell::Plan plan;
+  bool exact = false;  // gives sgemm_'s bits for this shape
+};
+
+int blas_threads() {
+  using Fn = int (*)();
+  static const auto fn = reinterpret_cast<Fn>(dlsym(RTLD_DEFAULT, "openblas_get_num_threads"));
+  return fn != nullptr ? fn() : 0;  // 0: not OpenBLAS
+}
+
+// Compares the emulation with sgemm_ for one product and shape on random inputs (scaled over
+// several orders of magnitude, so that any difference in the order of operations shows).
+bool emulation_exact(Product product, int64_t m, int64_t k, int64_t n,
+                     const sgemm_haswell::Plan& plan) {
+  std::mt19937 gen(20261215);
+  std::normal_distribution<float> normal;
+  auto fill = [&](std::vector<float>& v) {
+    for (float& x : v) x = normal(gen) * std::exp2(static_cast<float>(gen() % 16) - 8.0F);
+  };
+  std::vector<float> a, b, bias, expected, mine;
+  switch (product) {
+    case Product::kForward:
+      a.resize(m * k), b.resize(k * n), bias.resize(n), expected.resize(m * n);
+      fill(a), fill(b), fill(bias);
+      blas_forward(m, k, n, a.data(), b.data(), bias.data(), expected.data());
+      mine.resize(expected.size());
+      sgemm_haswell::gemm(plan, k, a.data(), k, 1, b.data(), n, bias.data(), mine.data());
+      break;
+    case Product::kAtB:
+      a.resize(m * k), b.resize(m * n), expected.resize(k * n);
+      fill(a), fill(b);
+      blas_at_b(m, k, n, a.data(), b.data(), expected.data());
+      mine.resize(expected.size());
+      sgemm_haswell::gemm(plan, m, a.data(), 1, k, b.data(), n, nullptr, mine.data());
+      break;
+    case Product::kABt: {
+      a.resize(m * n), b.resize(k * n), expected.resize(m * k);
+      fill(a), fill(b);
+      blas_a_bt(m, n, k, a.data(), b.data(), expected.data());
+      std::vector<float> bt(n * k);
+      sgemm_haswell::transpose(b.data(), k, n, bt.data());
+      mine.resize(expected.size());
+      sgemm_haswell::gemm(plan, n, a.data(), n, 1, bt.data(), k, nullptr, mine.data());
+      break;
+    }
+  }
+  return std::memcmp(expected.data(), mine.data(), expected.size() * sizeof(float)) == 0;
+}
+
+// The emulation of this product and shape if it is exact here, else nullptr (then sgemm_).
+// Checked once per shape and thread; only for a one-thread OpenBLAS on an AVX-512 CPU.
+const sgemm_haswell::Plan* emulation(Product product, int64_t m, int64_t k, int64_t n) {
+  static const bool cpu = sgemm_haswell::supported();
+  if (!cpu || blas_threads() != 1) return nullptr;
+  thread_local std::map<std::tuple<Product, int64_t, int64_t, int64_t>, Emulated> shapes;
+  const auto key = std::make_tuple(product, m, k, n);
+  auto it = shapes.find(key);
+  if (it == shapes.end()) {
+    Emulated e;
+    switch (product) {
+      case Product::kForward: e.plan = sgemm_haswell::make_plan(m, n); break;
+      case Product::kAtB: e.plan = sgemm_haswell::make_plan(k, n); break;
+      case Product::kABt: e.plan = sgemm_haswell::make_plan(m, k); break;
+    }
+    e.exact = emulation_exact(product, m, k, n, e.plan);
+    it = shapes.emplace(key, std::move(e)).first;
+  }
+  return it->second.exact ? &it->second.plan : nullptr;
+}
+
 }  // namespace
 
 bool blas_available() { return dlsym(RTLD_DEFAULT, "sgemm_") != nullptr; }
 
+ProductPath forward_path(int64_t m, int64_t k, int64_t n) {
+  if (k * m * n < kNaiveBelow) return ProductPath::kNaive;
+  return emulation(Product::kForward, m, k, n) != nullptr ? ProductPath::kEmulated
+                                                          : ProductPath::kBlas;
+}
+
 void linear_forward(int64_t m, int64_t k, int64_t n, const float* a, const float* w,
-                    const float* bias, float* c) {
-  // baddbmm_out_cpu copies the (expanded) bias into the result, then accumulates with beta = 1.
-  for (int64_t i = 0; i < m; ++i) {
-    for (int64_t j = 0; j < n; ++j) c[i * n + j] = bias[j];
-  }
+                    const float* bias, float* c, bool relu) {
   if (k * m * n < kNaiveBelow) {
+    // baddbmm_out_cpu copies the (expanded) bias into the result, then accumulates (beta = 1).
     for (int64_t i = 0; i < m; ++i) {
       for (int64_t j = 0; j < n; ++j) {
-        float r = c[i * n + j];
+        float r = bias[j];
         for (int64_t p = 0; p < k; ++p) r += a[i * k + p] * w[p * n + j];
         c[i * n + j] = r;
       }
     }
+  } else if (const auto* plan = emulation(Product::kForward, m, k, n)) {
+    sgemm_haswell::gemm(*plan, k, a, k, 1, w, n, bias, c,
+                        relu ? sgemm_haswell::Epilogue::kRelu : sgemm_haswell::Epilogue::kNone);
     return;
+  } else {
+    blas_forward(m, k, n, a, w, bias, c);
   }
-  // Row-major C = A W is column-major C^T = W^T A^T: sgemm("N", "N", n, m, k, W, A).
-  call_sgemm('N', 'N', n, m, k, w, n, a, k, 1.0F, c, n);
+  if (relu) relu_inplace(c, m * n);
 }
 
 void matmul_at_b(int64_t m, int64_t k, int64_t n, const float* a, const float* g, float* c) {
-  // bmm(a^T [k, m], g [m, n]): contraction m.
   if (m * k * n < kNaiveBelow) {
     for (int64_t i = 0; i < k; ++i) {
       for (int64_t j = 0; j < n; ++j) {
@@ -75,11 +183,15 @@ void matmul_at_b(int64_t m, int64_t k, int64_t n, const float* a, const float* g
     }
     return;
   }
-  call_sgemm('N', 'T', n, k, m, g, n, a, k, 0.0F, c, n);
+  if (const auto* plan = emulation(Product::kAtB, m, k, n)) {
+    sgemm_haswell::gemm(*plan, m, a, 1, k, g, n, nullptr, c);
+    return;
+  }
+  blas_at_b(m, k, n, a, g, c);
 }
 
-void matmul_a_bt(int64_t m, int64_t n, int64_t k, const float* g, const float* w, float* c) {
-  // bmm(g [m, n], w^T [n, k]): contraction n.
+void matmul_a_bt(int64_t m, int64_t n, int64_t k, const float* g, const float* w, float* c,
+                 const float* relu_output) {
   if (n * m * k < kNaiveBelow) {
     for (int64_t i = 0; i < m; ++i) {
       for (int64_t j = 0; j < k; ++j) {
@@ -88,20 +200,30 @@ void matmul_a_bt(int64_t m, int64_t n, int64_t k, const float* g, const float* w
         c[i * k + j] = r;
       }
     }
+  } else if (const auto* plan = emulation(Product::kABt, m, k, n)) {
+    thread_local std::vector<float> wt;  // w^T [n, k]: the rows the emulation reads
+    wt.resize(static_cast<std::size_t>(n * k));
+    sgemm_haswell::transpose(w, k, n, wt.data());
+    sgemm_haswell::gemm(*plan, n, g, n, 1, wt.data(), k, nullptr, c,
+                        relu_output != nullptr ? sgemm_haswell::Epilogue::kReluGrad
+                                               : sgemm_haswell::Epilogue::kNone,
+                        relu_output);
     return;
+  } else {
+    blas_a_bt(m, n, k, g, w, c);
   }
-  call_sgemm('T', 'N', k, m, n, w, n, g, n, 0.0F, c, k);
+  if (relu_output != nullptr) relu_backward_inplace(c, relu_output, m * k);
 }
 
-void relu_inplace(float* x, int64_t size) {
+CHDQN_VECTOR_CLONES void relu_inplace(float* x, int64_t size) {
   for (int64_t i = 0; i < size; ++i) x[i] = x[i] < 0.0F ? 0.0F : x[i];
 }
 
-void relu_backward_inplace(float* g, const float* y, int64_t size) {
+CHDQN_VECTOR_CLONES void relu_backward_inplace(float* g, const float* y, int64_t size) {
   for (int64_t i = 0; i < size; ++i) g[i] = y[i] <= 0.0F ? 0.0F : g[i];
 }
 
-void add_inplace(float* dst, const float* src, int64_t size) {
+CHDQN_VECTOR_CLONES void add_inplace(float* dst, const float* src, int64_t size) {
   for (int64_t i = 0; i < size; ++i) dst[i] = dst[i] + src[i];
 }
 
@@ -117,7 +239,7 @@ int64_t ceil_log2(int64_t x) {
 // i < size): chunks of level_step rows whose sums cascade through four accumulator levels. The
 // lanes are independent, so the loops over them vectorise without changing any lane's sums.
 constexpr int64_t kMaxLanes = 64;
-void cascade_lanes(const float* p, int64_t row_stride, int64_t size, int64_t width, float* out) {
+CHDQN_VECTOR_CLONES void cascade_lanes(const float* p, int64_t row_stride, int64_t size, int64_t width, float* out) {
   constexpr int64_t kLevels = 4;
   const int64_t level_power = std::max(int64_t{4}, ceil_log2(size) / kLevels);
   const int64_t level_step = int64_t{1} << level_power;
@@ -149,7 +271,7 @@ void cascade_lanes(const float* p, int64_t row_stride, int64_t size, int64_t wid
 
 // row_sum's arithmetic for `width` lanes: four interleaved partial sums over the rows (each a
 // cascade), the leftover rows added to the first, then the partials added in order.
-void interleaved_lanes(const float* p, int64_t row_stride, int64_t size, int64_t width,
+CHDQN_VECTOR_CLONES void interleaved_lanes(const float* p, int64_t row_stride, int64_t size, int64_t width,
                        float* out) {
   constexpr int64_t kIlp = 4;
   const int64_t size_ilp = size / kIlp;

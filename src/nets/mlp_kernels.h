@@ -8,7 +8,7 @@
 //     triple loop (baddbmm_cpu_kernel): r = bias; r += a[i][k] * b[k][j] for k = 0, 1, ..;
 //   * otherwise calls the BLAS sgemm_ that libtorch_cpu is linked against, treating the
 //     row-major result as a column-major transposed one (addmm_impl_cpu_).
-// These functions make the same choice and the same call, with the same arguments, so the
+// These functions make the same choice and the same call (or its emulation, below), so the
 // results are bit-identical (tests/test_nets.cpp checks every function against LibTorch for
 // the network shapes the project uses and for odd ones). sgemm_ is looked up with
 // dlsym(RTLD_DEFAULT): the very function LibTorch calls.
@@ -21,13 +21,23 @@ namespace chdqn::kernels {
 // True if the BLAS sgemm_ LibTorch uses was found (the fast path needs it).
 bool blas_available();
 
+// How a product of a given shape is computed here. Above the naive loop's threshold, on a CPU
+// with AVX-512 and a one-thread OpenBLAS, by nets/sgemm_haswell.h's loops - the arithmetic of
+// OpenBLAS 0.3.21's Haswell sgemm - once they have given sgemm_'s very bits for that shape and
+// product on random inputs (checked once per shape and thread); otherwise by calling sgemm_.
+enum class ProductPath { kNaive, kEmulated, kBlas };
+ProductPath forward_path(int64_t m, int64_t k, int64_t n);  // linear_forward's, for reports
+
 // c[m, n] = bias[n] + a[m, k] @ w[k, n]            (baddbmm(bias [1, n], a, w) for one member)
+// and, if `relu`, c <- relu(c) (relu_inplace).
 void linear_forward(int64_t m, int64_t k, int64_t n, const float* a, const float* w,
-                    const float* bias, float* c);
+                    const float* bias, float* c, bool relu = false);
 // c[k, n] = a[m, k]^T @ g[m, n]                       (bmm(a^T, g): the weight gradient)
 void matmul_at_b(int64_t m, int64_t k, int64_t n, const float* a, const float* g, float* c);
 // c[m, k] = g[m, n] @ w[k, n]^T                       (bmm(g, w^T): the input gradient)
-void matmul_a_bt(int64_t m, int64_t n, int64_t k, const float* g, const float* w, float* c);
+// and, given relu_output [m, k], c <- the ReLU's gradient (relu_backward_inplace).
+void matmul_a_bt(int64_t m, int64_t n, int64_t k, const float* g, const float* w, float* c,
+                 const float* relu_output = nullptr);
 // x <- max(x, 0) as clamp_min(x, 0) computes it: x < 0 ? 0 : x (NaN and -0 pass through).
 void relu_inplace(float* x, int64_t size);
 // g <- (y <= 0 ? 0 : g), threshold_backward(g, y, 0) with y the ReLU's output.
