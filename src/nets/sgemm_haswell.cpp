@@ -177,6 +177,29 @@ struct Finish {
   Epilogue epilogue;
 };
 
+// A vector of block sums into C (columns j0 + 16 v ..): added to init (first block) or C, then
+// the epilogue (last block; y: the ReLU outputs at the same place).
+__attribute__((target("avx512f"), always_inline)) inline void store(__m512 sum, float* c,
+                                                                    const float* y,
+                                                                    __mmask16 lane, int v,
+                                                                    const Finish& f) {
+  const __m512 zero = _mm512_setzero_ps();
+  __m512 base = zero;
+  if (!f.first) {
+    base = _mm512_maskz_loadu_ps(lane, c);
+  } else if (f.init != nullptr) {
+    base = _mm512_maskz_loadu_ps(lane, f.init + v * kLanes);
+  }
+  __m512 out = _mm512_add_ps(sum, base);
+  if (f.last && f.epilogue == Epilogue::kRelu) {  // x < 0 ? 0 : x
+    out = _mm512_mask_mov_ps(out, _mm512_cmp_ps_mask(out, zero, _CMP_LT_OQ), zero);
+  } else if (f.last && f.epilogue == Epilogue::kReluGrad) {  // y <= 0 ? 0 : g
+    const __m512 yv = _mm512_maskz_loadu_ps(lane, y);
+    out = _mm512_mask_mov_ps(out, _mm512_cmp_ps_mask(yv, zero, _CMP_LE_OQ), zero);
+  }
+  _mm512_mask_storeu_ps(c, lane, out);
+}
+
 // R rows by V vectors of 16 columns, one contraction block of `length` steps:
 //   a[r] + p * a_col   the rows' A(i, p0 + p);  b + p * ldb   B(p0 + p, j0 ..);
 //   c[r], y[r]         the rows' C(i, j0 ..) and (kReluGrad) the ReLU outputs Y(i, j0 ..).
@@ -211,7 +234,6 @@ __attribute__((target("avx512f"))) void tile(const float* const (&a)[R], int64_t
   for (; p < length; ++p) {
     step<R, V, S0, S1, false>(a, p * a_col, b + p * ldb, lane0, lane1, one, even, odd);
   }
-  const __m512 zero = _mm512_setzero_ps();
 #pragma GCC unroll 4
   for (int r = 0; r < R; ++r) {
 #pragma GCC unroll 2
@@ -225,20 +247,42 @@ __attribute__((target("avx512f"))) void tile(const float* const (&a)[R], int64_t
       } else {
         sum = _mm512_mask_blend_ps(split[v], one[r][v], _mm512_add_ps(even[r][v], odd[r][v]));
       }
-      __m512 base = zero;
-      if (!f.first) {
-        base = _mm512_maskz_loadu_ps(lane, c[r] + v * kLanes);
-      } else if (f.init != nullptr) {
-        base = _mm512_maskz_loadu_ps(lane, f.init + v * kLanes);
-      }
-      __m512 out = _mm512_add_ps(sum, base);
-      if (f.last && f.epilogue == Epilogue::kRelu) {  // x < 0 ? 0 : x
-        out = _mm512_mask_mov_ps(out, _mm512_cmp_ps_mask(out, zero, _CMP_LT_OQ), zero);
-      } else if (f.last && f.epilogue == Epilogue::kReluGrad) {  // y <= 0 ? 0 : g
-        const __m512 yv = _mm512_maskz_loadu_ps(lane, y[r] + v * kLanes);
-        out = _mm512_mask_mov_ps(out, _mm512_cmp_ps_mask(yv, zero, _CMP_LE_OQ), zero);
-      }
-      _mm512_mask_storeu_ps(c[r] + v * kLanes, lane, out);
+      store(sum, c[r] + v * kLanes, y[r] != nullptr ? y[r] + v * kLanes : nullptr, lane, v, f);
+    }
+  }
+}
+
+// R rows by V <= 4 vectors, every element in one chain (the common case: twice the vectors of
+// tile(), so more independent chains in flight).
+template <int R, int V>
+__attribute__((target("avx512f"))) void tile_single(const float* const (&a)[R], int64_t a_col,
+                                                    const float* b, int64_t ldb, int64_t length,
+                                                    const __mmask16 (&lanes)[4],
+                                                    float* const (&c)[R],
+                                                    const float* const (&y)[R], const Finish& f) {
+  __m512 one[R][V];
+#pragma GCC unroll 4
+  for (int r = 0; r < R; ++r) {
+#pragma GCC unroll 4
+    for (int v = 0; v < V; ++v) one[r][v] = _mm512_setzero_ps();
+  }
+  for (int64_t p = 0; p < length; ++p) {
+    __m512 x[V];
+#pragma GCC unroll 4
+    for (int v = 0; v < V; ++v) x[v] = _mm512_maskz_loadu_ps(lanes[v], b + p * ldb + v * kLanes);
+#pragma GCC unroll 4
+    for (int r = 0; r < R; ++r) {
+      const __m512 w = _mm512_set1_ps(a[r][p * a_col]);
+#pragma GCC unroll 4
+      for (int v = 0; v < V; ++v) one[r][v] = _mm512_fmadd_ps(w, x[v], one[r][v]);
+    }
+  }
+#pragma GCC unroll 4
+  for (int r = 0; r < R; ++r) {
+#pragma GCC unroll 4
+    for (int v = 0; v < V; ++v) {
+      store(one[r][v], c[r] + v * kLanes, y[r] != nullptr ? y[r] + v * kLanes : nullptr,
+            lanes[v], v, f);
     }
   }
 }
@@ -279,6 +323,21 @@ void relu(float* x, int64_t size) {
 }
 void relu_grad(float* g, const float* y, int64_t size) {
   for (int64_t i = 0; i < size; ++i) g[i] = y[i] <= 0.0F ? 0.0F : g[i];
+}
+
+template <int R>
+void run_tile_single(const int64_t* rows, const float* a, int64_t a_row, int64_t a_col,
+                     const float* b, int64_t ldb, int64_t length, float* c, const float* y,
+                     int64_t cols, int64_t j0, const __mmask16 (&lanes)[4], const Finish& f) {
+  const float* ar[R];
+  float* cr[R];
+  const float* yr[R];
+  for (int r = 0; r < R; ++r) {
+    ar[r] = a + rows[r] * a_row;
+    cr[r] = c + rows[r] * cols + j0;
+    yr[r] = y != nullptr ? y + rows[r] * cols + j0 : nullptr;
+  }
+  tile_single<R, 4>(ar, a_col, b, ldb, length, lanes, cr, yr, f);
 }
 
 __mmask16 lane_mask(int64_t n) {
@@ -395,8 +454,29 @@ void gemm(const Plan& plan, int64_t depth, const float* a, int64_t a_row, int64_
       const int64_t* rows = plan.order.data() + plan.group_start[g];
       const int64_t n_rows = plan.group_start[g + 1] - plan.group_start[g];
       const uint16_t* masks = plan.masks.data() + g * plan.vectors;
-      for (int64_t j0 = 0; j0 < cols; j0 += 2 * kLanes) {
+      for (int64_t j0 = 0; j0 < cols;) {
         const int64_t v0 = j0 / kLanes;
+        if (cols - j0 > 3 * kLanes && masks[v0] == 0 && masks[v0 + 1] == 0 &&
+            masks[v0 + 2] == 0 && masks[v0 + 3] == 0) {  // 64 columns in one chain each
+          const __mmask16 lanes[4] = {lane_mask(cols - j0), lane_mask(cols - j0 - kLanes),
+                                      lane_mask(cols - j0 - 2 * kLanes),
+                                      lane_mask(cols - j0 - 3 * kLanes)};
+          Finish f = finish;
+          if (bias != nullptr) f.init = bias + j0;
+          const float* ap = a + p0 * a_col;
+          const float* bp = b + p0 * ldb + j0;
+          int64_t r = 0;
+          for (; r + 4 <= n_rows; r += 4) {
+            run_tile_single<4>(rows + r, ap, a_row, a_col, bp, ldb, length, c, y, cols, j0,
+                               lanes, f);
+          }
+          for (; r < n_rows; ++r) {
+            run_tile_single<1>(rows + r, ap, a_row, a_col, bp, ldb, length, c, y, cols, j0,
+                               lanes, f);
+          }
+          j0 += 4 * kLanes;
+          continue;
+        }
         const bool two = cols - j0 > kLanes;
         const __mmask16 lanes[2] = {lane_mask(cols - j0), lane_mask(cols - j0 - kLanes)};
         const __mmask16 split[2] = {masks[v0], two ? masks[v0 + 1] : __mmask16{0}};
@@ -427,6 +507,7 @@ void gemm(const Plan& plan, int64_t depth, const float* a, int64_t a_row, int64_
           default:
             break;
         }
+        j0 += 2 * kLanes;
       }
     }
     p0 += length;
