@@ -571,6 +571,11 @@ TEST_CASE("fast implementation: sgemm_haswell gives OpenBLAS's Haswell sgemm bit
   CHECK(kernels::forward_path(64, 64, 64) == kernels::ProductPath::kEmulated);
   CHECK(kernels::forward_path(64, 64, 3) == kernels::ProductPath::kEmulated);
   CHECK(kernels::forward_path(2, 3, 2) == kernels::ProductPath::kNaive);
+  // A multi-threaded OpenBLAS splits the work differently: then sgemm_ itself.
+  set_compute_threads(2);
+  CHECK(kernels::forward_path(64, 64, 64) == kernels::ProductPath::kBlas);
+  set_compute_threads(1);
+  CHECK(kernels::forward_path(64, 64, 64) == kernels::ProductPath::kEmulated);
 }
 
 TEST_CASE("sgemm_haswell: the split elements follow the kernel's tiles", "[nets][fast]") {
