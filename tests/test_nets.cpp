@@ -5,17 +5,18 @@
 
 #include <cmath>
 #include <cstring>
-#include <random>
-#include <string>
 #include <filesystem>
 #include <limits>
 #include <numbers>
+#include <random>
+#include <string>
 #include <vector>
 
 #include <fmt/format.h>
 #include <torch/torch.h>
 #include <catch2/catch.hpp>
 
+#include "core/runtime.h"
 #include "dqn/flat_adam.h"
 #include "dqn/network_options.h"
 #include "dqn/replay.h"
@@ -27,10 +28,9 @@
 #include "nets/flat_parameters.h"
 #include "nets/fused_mlp.h"
 #include "nets/mlp_kernels.h"
-#include "nets/sgemm_haswell.h"
-#include "core/runtime.h"
 #include "nets/param_table.h"
 #include "nets/q_network.h"
+#include "nets/sgemm_haswell.h"
 #include "test_util.h"
 
 using namespace chdqn;
@@ -495,7 +495,8 @@ bool openblas_haswell() {
   const auto core = reinterpret_cast<Str>(dlsym(RTLD_DEFAULT, "openblas_get_corename"));
   const auto config = reinterpret_cast<Str>(dlsym(RTLD_DEFAULT, "openblas_get_config"));
   if (core == nullptr || config == nullptr) return false;
-  return std::string(core()) == "Haswell" && std::string(config()).find("0.3.21") != std::string::npos;
+  return std::string(core()) == "Haswell" &&
+         std::string(config()).find("0.3.21") != std::string::npos;
 }
 
 bool same_bits(const std::vector<float>& a, const std::vector<float>& b) {
@@ -504,7 +505,8 @@ bool same_bits(const std::vector<float>& a, const std::vector<float>& b) {
 
 }  // namespace
 
-TEST_CASE("fast implementation: sgemm_haswell gives OpenBLAS's Haswell sgemm bits", "[nets][fast]") {
+TEST_CASE("fast implementation: sgemm_haswell gives OpenBLAS's Haswell sgemm bits",
+          "[nets][fast]") {
   if (!sgemm_haswell::supported() || !openblas_haswell()) {
     WARN("no AVX-512 or not OpenBLAS 0.3.21 with Haswell kernels: the emulation is not used here");
     return;
@@ -518,9 +520,9 @@ TEST_CASE("fast implementation: sgemm_haswell gives OpenBLAS's Haswell sgemm bit
   // The networks' shapes (batch 64 or 1; 2-625 features; 64 / 128 hidden; 2-5 actions), the
   // driver's blocking edges (contraction above Q = 320 and 2 Q, rows above P = 320), and random.
   std::vector<std::array<int64_t, 3>> shapes = {
-      {64, 2, 64},   {64, 10, 64},   {64, 64, 64},  {64, 64, 3},   {64, 54, 128}, {64, 128, 128},
-      {64, 128, 3},  {64, 625, 64},  {64, 64, 5},   {1, 64, 3},    {1, 54, 128},  {1, 625, 64},
-      {64, 321, 17}, {64, 641, 24},  {64, 700, 9},  {20, 30, 333}, {70, 12, 700}, {64, 6, 128}};
+      {64, 2, 64},   {64, 10, 64},  {64, 64, 64}, {64, 64, 3},   {64, 54, 128}, {64, 128, 128},
+      {64, 128, 3},  {64, 625, 64}, {64, 64, 5},  {1, 64, 3},    {1, 54, 128},  {1, 625, 64},
+      {64, 321, 17}, {64, 641, 24}, {64, 700, 9}, {20, 30, 333}, {70, 12, 700}, {64, 6, 128}};
   std::uniform_int_distribution<int64_t> size(1, 140), depth(1, 700);
   for (int t = 0; t < 150; ++t) shapes.push_back({size(gen), depth(gen), size(gen)});
   for (const auto& [m, k, n] : shapes) {

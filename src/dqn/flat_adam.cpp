@@ -58,10 +58,10 @@ __attribute__((target("avx512f"))) void step_fused(float* p, const float* g, flo
     const __m512 mb = _mm512_mul_ps(_mm512_maskz_loadu_ps(lanes, m + i), b1);
     const __m512 vb = _mm512_mul_ps(_mm512_maskz_loadu_ps(lanes, v + i), b2);
     const __m512 cg = _mm512_mul_ps(a2, gi);
-    const __m512 mi = kernel.m_fma ? _mm512_fmadd_ps(gi, a1, mb)
-                                   : _mm512_add_ps(mb, _mm512_mul_ps(a1, gi));
-    const __m512 vi = kernel.v_fma ? _mm512_fmadd_ps(cg, gi, vb)
-                                   : _mm512_add_ps(vb, _mm512_mul_ps(cg, gi));
+    const __m512 mi =
+        kernel.m_fma ? _mm512_fmadd_ps(gi, a1, mb) : _mm512_add_ps(mb, _mm512_mul_ps(a1, gi));
+    const __m512 vi =
+        kernel.v_fma ? _mm512_fmadd_ps(cg, gi, vb) : _mm512_add_ps(vb, _mm512_mul_ps(cg, gi));
     const __m512 d = _mm512_add_ps(_mm512_div_ps(_mm512_sqrt_ps(vi), bc), eps);
     const __m512 pi = _mm512_add_ps(_mm512_maskz_loadu_ps(lanes, p + i),
                                     _mm512_div_ps(_mm512_mul_ps(step, mi), d));

@@ -131,9 +131,15 @@ const sgemm_haswell::Plan* emulation(Product product, int64_t m, int64_t k, int6
   if (it == shapes.end()) {
     Emulated e;
     switch (product) {
-      case Product::kForward: e.plan = sgemm_haswell::make_plan(m, n); break;
-      case Product::kAtB: e.plan = sgemm_haswell::make_plan(k, n); break;
-      case Product::kABt: e.plan = sgemm_haswell::make_plan(m, k); break;
+      case Product::kForward:
+        e.plan = sgemm_haswell::make_plan(m, n);
+        break;
+      case Product::kAtB:
+        e.plan = sgemm_haswell::make_plan(k, n);
+        break;
+      case Product::kABt:
+        e.plan = sgemm_haswell::make_plan(m, k);
+        break;
     }
     e.exact = emulation_exact(product, m, k, n, e.plan);
     it = shapes.emplace(key, std::move(e)).first;
@@ -239,7 +245,8 @@ int64_t ceil_log2(int64_t x) {
 // i < size): chunks of level_step rows whose sums cascade through four accumulator levels. The
 // lanes are independent, so the loops over them vectorise without changing any lane's sums.
 constexpr int64_t kMaxLanes = 64;
-CHDQN_VECTOR_CLONES void cascade_lanes(const float* p, int64_t row_stride, int64_t size, int64_t width, float* out) {
+CHDQN_VECTOR_CLONES void cascade_lanes(const float* p, int64_t row_stride, int64_t size,
+                                       int64_t width, float* out) {
   constexpr int64_t kLevels = 4;
   const int64_t level_power = std::max(int64_t{4}, ceil_log2(size) / kLevels);
   const int64_t level_step = int64_t{1} << level_power;
@@ -271,8 +278,8 @@ CHDQN_VECTOR_CLONES void cascade_lanes(const float* p, int64_t row_stride, int64
 
 // row_sum's arithmetic for `width` lanes: four interleaved partial sums over the rows (each a
 // cascade), the leftover rows added to the first, then the partials added in order.
-CHDQN_VECTOR_CLONES void interleaved_lanes(const float* p, int64_t row_stride, int64_t size, int64_t width,
-                       float* out) {
+CHDQN_VECTOR_CLONES void interleaved_lanes(const float* p, int64_t row_stride, int64_t size,
+                                           int64_t width, float* out) {
   constexpr int64_t kIlp = 4;
   const int64_t size_ilp = size / kIlp;
   float partial[kIlp][kMaxLanes];

@@ -146,8 +146,8 @@ enum class Sum { kSingle, kSplit, kMixed };  // all in one chain, all in two, so
 // vector's chain - `one`, or `even` / `odd` by the step's parity.
 template <int R, int V, Sum S0, Sum S1, bool Odd>
 __attribute__((target("avx512f"), always_inline)) inline void step(
-    const float* const (&a)[R], int64_t a_offset, const float* b, __mmask16 lane0,
-    __mmask16 lane1, __m512 (&one)[R][V], __m512 (&even)[R][V], __m512 (&odd)[R][V]) {
+    const float* const (&a)[R], int64_t a_offset, const float* b, __mmask16 lane0, __mmask16 lane1,
+    __m512 (&one)[R][V], __m512 (&even)[R][V], __m512 (&odd)[R][V]) {
   constexpr Sum kSum[2] = {S0, S1};
   __m512 y[V];
   y[0] = _mm512_maskz_loadu_ps(lane0, b);
@@ -180,9 +180,8 @@ struct Finish {
 // A vector of block sums into C (columns j0 + 16 v ..): added to init (first block) or C, then
 // the epilogue (last block; y: the ReLU outputs at the same place).
 __attribute__((target("avx512f"), always_inline)) inline void store(__m512 sum, float* c,
-                                                                    const float* y,
-                                                                    __mmask16 lane, int v,
-                                                                    const Finish& f) {
+                                                                    const float* y, __mmask16 lane,
+                                                                    int v, const Finish& f) {
   const __m512 zero = _mm512_setzero_ps();
   __m512 base = zero;
   if (!f.first) {
@@ -281,22 +280,21 @@ __attribute__((target("avx512f"))) void tile_single(const float* const (&a)[R], 
   for (int r = 0; r < R; ++r) {
 #pragma GCC unroll 4
     for (int v = 0; v < V; ++v) {
-      store(one[r][v], c[r] + v * kLanes, y[r] != nullptr ? y[r] + v * kLanes : nullptr,
-            lanes[v], v, f);
+      store(one[r][v], c[r] + v * kLanes, y[r] != nullptr ? y[r] + v * kLanes : nullptr, lanes[v],
+            v, f);
     }
   }
 }
 
 template <int R, int V>
 auto pick(Sum s0, Sum s1) {
-  using Fn = void (*)(const float* const (&)[R], int64_t, const float*, int64_t, int64_t,
-                      const __mmask16 (&)[2], const __mmask16 (&)[2], float* const (&)[R],
-                      const float* const (&)[R], const Finish&);
+  using Fn = void (*)(const float* const(&)[R], int64_t, const float*, int64_t, int64_t,
+                      const __mmask16(&)[2], const __mmask16(&)[2], float* const(&)[R],
+                      const float* const(&)[R], const Finish&);
   constexpr Sum kS = Sum::kSingle, kP = Sum::kSplit, kM = Sum::kMixed;
-  static constexpr Fn table[3][3] = {
-      {tile<R, V, kS, kS>, tile<R, V, kS, kP>, tile<R, V, kS, kM>},
-      {tile<R, V, kP, kS>, tile<R, V, kP, kP>, tile<R, V, kP, kM>},
-      {tile<R, V, kM, kS>, tile<R, V, kM, kP>, tile<R, V, kM, kM>}};
+  static constexpr Fn table[3][3] = {{tile<R, V, kS, kS>, tile<R, V, kS, kP>, tile<R, V, kS, kM>},
+                                     {tile<R, V, kP, kS>, tile<R, V, kP, kP>, tile<R, V, kP, kM>},
+                                     {tile<R, V, kM, kS>, tile<R, V, kM, kP>, tile<R, V, kM, kM>}};
   return table[static_cast<int>(s0)][static_cast<int>(s1)];
 }
 
@@ -315,7 +313,7 @@ void run_tile(const int64_t* rows, const float* a, int64_t a_row, int64_t a_col,
     yr[r] = y != nullptr ? y + rows[r] * cols + j0 : nullptr;
   }
   (two ? pick<R, 2>(s0, s1) : pick<R, 1>(s0, s1))(ar, a_col, b, ldb, length, lanes, split, cr, yr,
-                                                 f);
+                                                  f);
 }
 
 void relu(float* x, int64_t size) {
@@ -354,8 +352,8 @@ Sum sum_of(__mmask16 split, __mmask16 lanes) {
 // lanes run along the rows instead. at[p * ld_at + i] = A(i, p); ct[j * rows + i] = C(i, j).
 // Four 16-row vectors by J columns, one contraction block.
 template <int J>
-__attribute__((target("avx512f"))) void narrow_tile(const float* at, int64_t ld_at,
-                                                    const float* b, int64_t ldb, int64_t length,
+__attribute__((target("avx512f"))) void narrow_tile(const float* at, int64_t ld_at, const float* b,
+                                                    int64_t ldb, int64_t length,
                                                     const __mmask16 (&lanes)[4], float* ct,
                                                     int64_t rows, const float* init, bool first) {
   __m512 acc[J][4];
@@ -404,10 +402,17 @@ void narrow_gemm(const Plan& plan, int64_t depth, const float* at, int64_t ld_at
         const float* init = bias != nullptr ? bias + j0 : nullptr;
         float* ctp = ct.data() + j0 * rows + i0;
         switch (std::min<int64_t>(4, cols - j0)) {
-          case 4: narrow_tile<4>(atp, ld_at, bp, ldb, length, lanes, ctp, rows, init, p0 == 0); break;
-          case 3: narrow_tile<3>(atp, ld_at, bp, ldb, length, lanes, ctp, rows, init, p0 == 0); break;
-          case 2: narrow_tile<2>(atp, ld_at, bp, ldb, length, lanes, ctp, rows, init, p0 == 0); break;
-          default: narrow_tile<1>(atp, ld_at, bp, ldb, length, lanes, ctp, rows, init, p0 == 0);
+          case 4:
+            narrow_tile<4>(atp, ld_at, bp, ldb, length, lanes, ctp, rows, init, p0 == 0);
+            break;
+          case 3:
+            narrow_tile<3>(atp, ld_at, bp, ldb, length, lanes, ctp, rows, init, p0 == 0);
+            break;
+          case 2:
+            narrow_tile<2>(atp, ld_at, bp, ldb, length, lanes, ctp, rows, init, p0 == 0);
+            break;
+          default:
+            narrow_tile<1>(atp, ld_at, bp, ldb, length, lanes, ctp, rows, init, p0 == 0);
         }
       }
     }
@@ -446,18 +451,16 @@ void gemm(const Plan& plan, int64_t depth, const float* a, int64_t a_row, int64_
   }
   for (int64_t p0 = 0; p0 < depth;) {
     const int64_t length = next_block(depth - p0, kQ);
-    const Finish finish{.init = nullptr,
-                        .first = p0 == 0,
-                        .last = p0 + length == depth,
-                        .epilogue = epilogue};
+    const Finish finish{
+        .init = nullptr, .first = p0 == 0, .last = p0 + length == depth, .epilogue = epilogue};
     for (std::size_t g = 0; g + 1 < plan.group_start.size(); ++g) {
       const int64_t* rows = plan.order.data() + plan.group_start[g];
       const int64_t n_rows = plan.group_start[g + 1] - plan.group_start[g];
       const uint16_t* masks = plan.masks.data() + g * plan.vectors;
       for (int64_t j0 = 0; j0 < cols;) {
         const int64_t v0 = j0 / kLanes;
-        if (cols - j0 > 3 * kLanes && masks[v0] == 0 && masks[v0 + 1] == 0 &&
-            masks[v0 + 2] == 0 && masks[v0 + 3] == 0) {  // 64 columns in one chain each
+        if (cols - j0 > 3 * kLanes && masks[v0] == 0 && masks[v0 + 1] == 0 && masks[v0 + 2] == 0 &&
+            masks[v0 + 3] == 0) {  // 64 columns in one chain each
           const __mmask16 lanes[4] = {lane_mask(cols - j0), lane_mask(cols - j0 - kLanes),
                                       lane_mask(cols - j0 - 2 * kLanes),
                                       lane_mask(cols - j0 - 3 * kLanes)};
@@ -467,12 +470,12 @@ void gemm(const Plan& plan, int64_t depth, const float* a, int64_t a_row, int64_
           const float* bp = b + p0 * ldb + j0;
           int64_t r = 0;
           for (; r + 4 <= n_rows; r += 4) {
-            run_tile_single<4>(rows + r, ap, a_row, a_col, bp, ldb, length, c, y, cols, j0,
-                               lanes, f);
+            run_tile_single<4>(rows + r, ap, a_row, a_col, bp, ldb, length, c, y, cols, j0, lanes,
+                               f);
           }
           for (; r < n_rows; ++r) {
-            run_tile_single<1>(rows + r, ap, a_row, a_col, bp, ldb, length, c, y, cols, j0,
-                               lanes, f);
+            run_tile_single<1>(rows + r, ap, a_row, a_col, bp, ldb, length, c, y, cols, j0, lanes,
+                               f);
           }
           j0 += 4 * kLanes;
           continue;
@@ -546,7 +549,8 @@ __attribute__((target("avx512f"))) void transpose8(const float* x, int64_t ldx, 
 void transpose(const float* x, int64_t rows, int64_t cols, float* t) {
   const int64_t rows8 = rows / 8 * 8, cols8 = cols / 8 * 8;
   for (int64_t r = 0; r < rows8; r += 8) {
-    for (int64_t c = 0; c < cols8; c += 8) transpose8(x + r * cols + c, cols, t + c * rows + r, rows);
+    for (int64_t c = 0; c < cols8; c += 8)
+      transpose8(x + r * cols + c, cols, t + c * rows + r, rows);
   }
   for (int64_t r = 0; r < rows; ++r) {
     for (int64_t c = r < rows8 ? cols8 : 0; c < cols; ++c) t[c * rows + r] = x[r * cols + c];
