@@ -1,11 +1,38 @@
 #include "dqn/replay.h"
 
+#include <immintrin.h>
+
 #include <cstring>
 #include <stdexcept>
 
 #include <torch/torch.h>
 
 namespace chdqn {
+namespace {
+
+// dst row b <- src row rows[b] (rows of `width` floats): masked vector moves for rows of up to
+// 16 floats (the raw states and small feature maps, where a memcpy call per row costs more
+// than the copy), memcpy otherwise.
+__attribute__((target("avx512f"))) void gather_short_rows(const float* src, const int64_t* rows,
+                                                         int64_t n, int64_t width, float* dst) {
+  const auto lanes = static_cast<__mmask16>((1U << width) - 1);
+  for (int64_t b = 0; b < n; ++b) {
+    _mm512_mask_storeu_ps(dst + b * width, lanes,
+                          _mm512_maskz_loadu_ps(lanes, src + rows[b] * width));
+  }
+}
+
+void gather_rows(const float* src, const int64_t* rows, int64_t n, int64_t width, float* dst) {
+  static const bool avx512 = __builtin_cpu_supports("avx512f");
+  if (avx512 && width <= 16) {
+    gather_short_rows(src, rows, n, width, dst);
+    return;
+  }
+  const auto nbytes = static_cast<std::size_t>(width) * sizeof(float);
+  for (int64_t b = 0; b < n; ++b) std::memcpy(dst + b * width, src + rows[b] * width, nbytes);
+}
+
+}  // namespace
 
 ReplayMemory::ReplayMemory(int64_t population, int64_t capacity, int64_t feature_dim,
                            int64_t batch_size)
@@ -54,7 +81,6 @@ const ReplayBatch& ReplayMemory::sample(std::span<Rng> rngs) {
     throw std::invalid_argument("ReplayMemory::sample: one generator per member");
   }
   if (size_ == 0) throw std::logic_error("ReplayMemory::sample: the memory is empty");
-  const auto nbytes = static_cast<std::size_t>(feature_dim_) * sizeof(float);
   const float* phi = phi_.data_ptr<float>();
   const float* next_phi = next_phi_.data_ptr<float>();
   const int64_t* action = action_.data_ptr<int64_t>();
@@ -76,11 +102,12 @@ const ReplayBatch& ReplayMemory::sample(std::span<Rng> rngs) {
       __builtin_prefetch(phi + row * feature_dim_);
       __builtin_prefetch(next_phi + row * feature_dim_);
     }
+    const int64_t first = k * batch_size_;
+    gather_rows(phi, rows_.data(), batch_size_, feature_dim_, bphi + first * feature_dim_);
+    gather_rows(next_phi, rows_.data(), batch_size_, feature_dim_, bnext + first * feature_dim_);
     for (int64_t b = 0; b < batch_size_; ++b) {
       const int64_t row = rows_[b];
-      const int64_t out = k * batch_size_ + b;
-      std::memcpy(bphi + out * feature_dim_, phi + row * feature_dim_, nbytes);
-      std::memcpy(bnext + out * feature_dim_, next_phi + row * feature_dim_, nbytes);
+      const int64_t out = first + b;
       baction[out] = action[row];
       breward[out] = reward[row];
       bterm[out] = term[row];

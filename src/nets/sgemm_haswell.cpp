@@ -143,11 +143,14 @@ namespace {
 enum class Sum { kSingle, kSplit, kMixed };  // all in one chain, all in two, some of each
 
 // One contraction step of a tile (below): A(i, p) times the row B(p, j0 ..) added to each
-// vector's chain - `one`, or `even` / `odd` by the step's parity.
+// vector's chains. kSingle: `one`; kSplit: `even` or `odd` by the step's parity; kMixed: `one`
+// holds the single lanes' chain and the split lanes' even chain (an even step adds to all its
+// lanes), `odd` the split lanes' odd chain (an odd step adds to `one`'s single lanes only).
 template <int R, int V, Sum S0, Sum S1, bool Odd>
 __attribute__((target("avx512f"), always_inline)) inline void step(
     const float* const (&a)[R], int64_t a_offset, const float* b, __mmask16 lane0, __mmask16 lane1,
-    __m512 (&one)[R][V], __m512 (&even)[R][V], __m512 (&odd)[R][V]) {
+    __mmask16 single0, __mmask16 single1, __m512 (&one)[R][V], __m512 (&even)[R][V],
+    __m512 (&odd)[R][V]) {
   constexpr Sum kSum[2] = {S0, S1};
   __m512 y[V];
   y[0] = _mm512_maskz_loadu_ps(lane0, b);
@@ -157,13 +160,19 @@ __attribute__((target("avx512f"), always_inline)) inline void step(
     const __m512 x = _mm512_set1_ps(a[r][a_offset]);
 #pragma GCC unroll 2
     for (int v = 0; v < V; ++v) {
-      if (kSum[v] != Sum::kSplit) one[r][v] = _mm512_fmadd_ps(x, y[v], one[r][v]);
-      if (kSum[v] != Sum::kSingle) {
+      if (kSum[v] == Sum::kSingle) {
+        one[r][v] = _mm512_fmadd_ps(x, y[v], one[r][v]);
+      } else if (kSum[v] == Sum::kSplit) {
         if constexpr (Odd) {
           odd[r][v] = _mm512_fmadd_ps(x, y[v], odd[r][v]);
         } else {
           even[r][v] = _mm512_fmadd_ps(x, y[v], even[r][v]);
         }
+      } else if constexpr (Odd) {
+        one[r][v] = _mm512_mask3_fmadd_ps(x, y[v], one[r][v], v == 0 ? single0 : single1);
+        odd[r][v] = _mm512_fmadd_ps(x, y[v], odd[r][v]);
+      } else {
+        one[r][v] = _mm512_fmadd_ps(x, y[v], one[r][v]);
       }
     }
   }
@@ -202,8 +211,8 @@ __attribute__((target("avx512f"), always_inline)) inline void store(__m512 sum, 
 // R rows by V vectors of 16 columns, one contraction block of `length` steps:
 //   a[r] + p * a_col   the rows' A(i, p0 + p);  b + p * ldb   B(p0 + p, j0 ..);
 //   c[r], y[r]         the rows' C(i, j0 ..) and (kReluGrad) the ReLU outputs Y(i, j0 ..).
-// kSingle lanes accumulate in `one`, kSplit lanes in `even` / `odd`; kMixed vectors keep all
-// three and pick per lane (split mask) at the end.
+// kSingle vectors accumulate in `one`, kSplit ones in `even` / `odd`, kMixed ones in `one` and
+// `odd` (see step()), the split lanes' two chains added at the end.
 template <int R, int V, Sum S0, Sum S1>
 __attribute__((target("avx512f"))) void tile(const float* const (&a)[R], int64_t a_col,
                                              const float* b, int64_t ldb, int64_t length,
@@ -223,15 +232,19 @@ __attribute__((target("avx512f"))) void tile(const float* const (&a)[R], int64_t
     }
   }
   const __mmask16 lane0 = lanes[0], lane1 = lanes[1];
+  const auto single0 = static_cast<__mmask16>(~split[0]), single1 = static_cast<__mmask16>(~split[1]);
   int64_t p = 0;
   if constexpr (kAnySplit) {
     for (const int64_t paired = length / 8 * 8; p < paired; p += 2) {
-      step<R, V, S0, S1, false>(a, p * a_col, b + p * ldb, lane0, lane1, one, even, odd);
-      step<R, V, S0, S1, true>(a, (p + 1) * a_col, b + (p + 1) * ldb, lane0, lane1, one, even, odd);
+      step<R, V, S0, S1, false>(a, p * a_col, b + p * ldb, lane0, lane1, single0, single1, one,
+                                even, odd);
+      step<R, V, S0, S1, true>(a, (p + 1) * a_col, b + (p + 1) * ldb, lane0, lane1, single0,
+                               single1, one, even, odd);
     }
   }
   for (; p < length; ++p) {
-    step<R, V, S0, S1, false>(a, p * a_col, b + p * ldb, lane0, lane1, one, even, odd);
+    step<R, V, S0, S1, false>(a, p * a_col, b + p * ldb, lane0, lane1, single0, single1, one,
+                              even, odd);
   }
 #pragma GCC unroll 4
   for (int r = 0; r < R; ++r) {
@@ -244,7 +257,7 @@ __attribute__((target("avx512f"))) void tile(const float* const (&a)[R], int64_t
       } else if (kSum[v] == Sum::kSplit) {
         sum = _mm512_add_ps(even[r][v], odd[r][v]);
       } else {
-        sum = _mm512_mask_blend_ps(split[v], one[r][v], _mm512_add_ps(even[r][v], odd[r][v]));
+        sum = _mm512_mask_blend_ps(split[v], one[r][v], _mm512_add_ps(one[r][v], odd[r][v]));
       }
       store(sum, c[r] + v * kLanes, y[r] != nullptr ? y[r] + v * kLanes : nullptr, lane, v, f);
     }
@@ -473,9 +486,21 @@ void gemm(const Plan& plan, int64_t depth, const float* a, int64_t a_row, int64_
             run_tile_single<4>(rows + r, ap, a_row, a_col, bp, ldb, length, c, y, cols, j0, lanes,
                                f);
           }
-          for (; r < n_rows; ++r) {
-            run_tile_single<1>(rows + r, ap, a_row, a_col, bp, ldb, length, c, y, cols, j0, lanes,
-                               f);
+          switch (n_rows - r) {  // the rest in one tile: 4 to 12 chains, not 4 at a time
+            case 3:
+              run_tile_single<3>(rows + r, ap, a_row, a_col, bp, ldb, length, c, y, cols, j0,
+                                 lanes, f);
+              break;
+            case 2:
+              run_tile_single<2>(rows + r, ap, a_row, a_col, bp, ldb, length, c, y, cols, j0,
+                                 lanes, f);
+              break;
+            case 1:
+              run_tile_single<1>(rows + r, ap, a_row, a_col, bp, ldb, length, c, y, cols, j0,
+                                 lanes, f);
+              break;
+            default:
+              break;
           }
           j0 += 4 * kLanes;
           continue;
