@@ -19,8 +19,8 @@
 #include <nlohmann/json.hpp>
 
 #include "config/yaml_config.h"
-#include "core/runtime.h"
 #include "core/dir_lock.h"
+#include "core/runtime.h"
 #include "dqn/dqn_state.h"
 #include "dqn/run.h"
 #include "dqn/train.h"

@@ -14,7 +14,7 @@ namespace {
 // 16 floats (the raw states and small feature maps, where a memcpy call per row costs more
 // than the copy), memcpy otherwise.
 __attribute__((target("avx512f"))) void gather_short_rows(const float* src, const int64_t* rows,
-                                                         int64_t n, int64_t width, float* dst) {
+                                                          int64_t n, int64_t width, float* dst) {
   const auto lanes = static_cast<__mmask16>((1U << width) - 1);
   for (int64_t b = 0; b < n; ++b) {
     _mm512_mask_storeu_ps(dst + b * width, lanes,

@@ -1,5 +1,7 @@
 #include "nets/sgemm_haswell.h"
 
+#include "nets/mlp_kernels.h"
+
 #include <immintrin.h>
 
 #include <algorithm>
@@ -232,7 +234,8 @@ __attribute__((target("avx512f"))) void tile(const float* const (&a)[R], int64_t
     }
   }
   const __mmask16 lane0 = lanes[0], lane1 = lanes[1];
-  const auto single0 = static_cast<__mmask16>(~split[0]), single1 = static_cast<__mmask16>(~split[1]);
+  const auto single0 = static_cast<__mmask16>(~split[0]),
+             single1 = static_cast<__mmask16>(~split[1]);
   int64_t p = 0;
   if constexpr (kAnySplit) {
     for (const int64_t paired = length / 8 * 8; p < paired; p += 2) {
@@ -243,8 +246,8 @@ __attribute__((target("avx512f"))) void tile(const float* const (&a)[R], int64_t
     }
   }
   for (; p < length; ++p) {
-    step<R, V, S0, S1, false>(a, p * a_col, b + p * ldb, lane0, lane1, single0, single1, one,
-                              even, odd);
+    step<R, V, S0, S1, false>(a, p * a_col, b + p * ldb, lane0, lane1, single0, single1, one, even,
+                              odd);
   }
 #pragma GCC unroll 4
   for (int r = 0; r < R; ++r) {
@@ -311,44 +314,39 @@ auto pick(Sum s0, Sum s1) {
   return table[static_cast<int>(s0)][static_cast<int>(s1)];
 }
 
+// The pointers of a tile's R rows: A(i, 0 ..), C(i, j0 ..) and (kReluGrad) Y(i, j0 ..).
+template <int R>
+struct TileRows {
+  const float* a[R];
+  float* c[R];
+  const float* y[R];
+  TileRows(const int64_t* rows, const float* a0, int64_t a_row, float* c0, const float* y0,
+           int64_t cols, int64_t j0) {
+    for (int r = 0; r < R; ++r) {
+      a[r] = a0 + rows[r] * a_row;
+      c[r] = c0 + rows[r] * cols + j0;
+      y[r] = y0 != nullptr ? y0 + rows[r] * cols + j0 : nullptr;
+    }
+  }
+};
+
 // R of a group's rows (rows[0 .. R)) by the columns j0 .. j0 + 32 of one block.
 template <int R>
 void run_tile(const int64_t* rows, const float* a, int64_t a_row, int64_t a_col, const float* b,
               int64_t ldb, int64_t length, float* c, const float* y, int64_t cols, int64_t j0,
               bool two, const __mmask16 (&lanes)[2], const __mmask16 (&split)[2], Sum s0, Sum s1,
               const Finish& f) {
-  const float* ar[R];
-  float* cr[R];
-  const float* yr[R];
-  for (int r = 0; r < R; ++r) {
-    ar[r] = a + rows[r] * a_row;
-    cr[r] = c + rows[r] * cols + j0;
-    yr[r] = y != nullptr ? y + rows[r] * cols + j0 : nullptr;
-  }
-  (two ? pick<R, 2>(s0, s1) : pick<R, 1>(s0, s1))(ar, a_col, b, ldb, length, lanes, split, cr, yr,
-                                                  f);
-}
-
-void relu(float* x, int64_t size) {
-  for (int64_t i = 0; i < size; ++i) x[i] = x[i] < 0.0F ? 0.0F : x[i];
-}
-void relu_grad(float* g, const float* y, int64_t size) {
-  for (int64_t i = 0; i < size; ++i) g[i] = y[i] <= 0.0F ? 0.0F : g[i];
+  const TileRows<R> t(rows, a, a_row, c, y, cols, j0);
+  (two ? pick<R, 2>(s0, s1) : pick<R, 1>(s0, s1))(t.a, a_col, b, ldb, length, lanes, split, t.c,
+                                                  t.y, f);
 }
 
 template <int R>
 void run_tile_single(const int64_t* rows, const float* a, int64_t a_row, int64_t a_col,
                      const float* b, int64_t ldb, int64_t length, float* c, const float* y,
                      int64_t cols, int64_t j0, const __mmask16 (&lanes)[4], const Finish& f) {
-  const float* ar[R];
-  float* cr[R];
-  const float* yr[R];
-  for (int r = 0; r < R; ++r) {
-    ar[r] = a + rows[r] * a_row;
-    cr[r] = c + rows[r] * cols + j0;
-    yr[r] = y != nullptr ? y + rows[r] * cols + j0 : nullptr;
-  }
-  tile_single<R, 4>(ar, a_col, b, ldb, length, lanes, cr, yr, f);
+  const TileRows<R> t(rows, a, a_row, c, y, cols, j0);
+  tile_single<R, 4>(t.a, a_col, b, ldb, length, lanes, t.c, t.y, f);
 }
 
 __mmask16 lane_mask(int64_t n) {
@@ -458,8 +456,8 @@ void gemm(const Plan& plan, int64_t depth, const float* a, int64_t a_row, int64_
     for (int64_t i = 0; i < plan.rows; ++i) {
       for (int64_t j = 0; j < cols; ++j) c[i * cols + j] = bias != nullptr ? bias[j] : 0.0F;
     }
-    if (epilogue == Epilogue::kRelu) relu(c, plan.rows * cols);
-    if (epilogue == Epilogue::kReluGrad) relu_grad(c, y, plan.rows * cols);
+    if (epilogue == Epilogue::kRelu) kernels::relu_inplace(c, plan.rows * cols);
+    if (epilogue == Epilogue::kReluGrad) kernels::relu_backward_inplace(c, y, plan.rows * cols);
     return;
   }
   for (int64_t p0 = 0; p0 < depth;) {
@@ -488,16 +486,16 @@ void gemm(const Plan& plan, int64_t depth, const float* a, int64_t a_row, int64_
           }
           switch (n_rows - r) {  // the rest in one tile: 4 to 12 chains, not 4 at a time
             case 3:
-              run_tile_single<3>(rows + r, ap, a_row, a_col, bp, ldb, length, c, y, cols, j0,
-                                 lanes, f);
+              run_tile_single<3>(rows + r, ap, a_row, a_col, bp, ldb, length, c, y, cols, j0, lanes,
+                                 f);
               break;
             case 2:
-              run_tile_single<2>(rows + r, ap, a_row, a_col, bp, ldb, length, c, y, cols, j0,
-                                 lanes, f);
+              run_tile_single<2>(rows + r, ap, a_row, a_col, bp, ldb, length, c, y, cols, j0, lanes,
+                                 f);
               break;
             case 1:
-              run_tile_single<1>(rows + r, ap, a_row, a_col, bp, ldb, length, c, y, cols, j0,
-                                 lanes, f);
+              run_tile_single<1>(rows + r, ap, a_row, a_col, bp, ldb, length, c, y, cols, j0, lanes,
+                                 f);
               break;
             default:
               break;
