@@ -122,12 +122,28 @@ start=$(date +%s)
 stopping=0
 log_of() { printf '%s/logs/%s.log' "$root" "$(printf '%s' "$1" | tr '/#' '__')"; }
 
-show_progress() {
-  local now elapsed
-  now=$(date +%s); elapsed=$((now - start))
-  printf '[%s] jobs: %d done, %d running, %d failed, %d interrupted, %d total | elapsed %dm%02ds | ETA %s\n' \
-    "$(date +%H:%M:%S)" "$done_count" "${#pid_job[@]}" "${#failed[@]}" "${#interrupted[@]}" "$total" \
-    $((elapsed / 60)) $((elapsed % 60)) "$("$chdqn" sweep eta "$root/plan.tsv" --slots "$jobs" 2>/dev/null || echo '?')"
+# The ETA comes from `chdqn sweep eta`, which loads LibTorch: ~0.95 core-seconds a call, taken
+# from the jobs it shares the cores with. So it is recomputed only when a job has ended (at most
+# once a minute) or every 5 minutes, and counted down in between.
+eta_s=''; eta_at=0; eta_ended=-1
+show_progress() {  # show_progress [fresh]: one progress line; "fresh" recomputes the ETA
+  local now=$EPOCHSECONDS elapsed left eta='?'
+  local ended=$((done_count + ${#failed[@]} + ${#interrupted[@]}))
+  elapsed=$((now - start))
+  if [ "${1:-}" = fresh ] || [ $((now - eta_at)) -ge 300 ] ||
+     { [ "$ended" != "$eta_ended" ] && [ $((now - eta_at)) -ge 60 ]; }; then
+    eta_s=$("$chdqn" sweep eta "$root/plan.tsv" --slots "$jobs" --seconds 2>/dev/null) || eta_s=''
+    eta_at=$now; eta_ended=$ended
+  fi
+  case "$eta_s" in
+    ''|*[!0-9]*) ;;
+    *) left=$((eta_s - (now - eta_at))); [ "$left" -gt 0 ] || left=0
+       if [ "$left" -ge 3600 ]; then eta=$(printf '~%dh%02dm' $((left / 3600)) $((left % 3600 / 60)))
+       else eta=$(printf '~%dm%02ds' $((left / 60)) $((left % 60))); fi ;;
+  esac
+  printf '[%(%H:%M:%S)T] jobs: %d done, %d running, %d failed, %d interrupted, %d total | elapsed %dm%02ds | ETA %s\n' \
+    "$now" "$done_count" "${#pid_job[@]}" "${#failed[@]}" "${#interrupted[@]}" "$total" \
+    $((elapsed / 60)) $((elapsed % 60)) "$eta"
 }
 
 reap() {  # collect finished jobs
@@ -159,8 +175,8 @@ last_progress=0
 for line in "${todo[@]}"; do
   IFS=$'\t' read -r job _ seeds config <<< "$line"
   while [ "${#pid_job[@]}" -ge "$jobs" ] && [ "$stopping" = 0 ]; do
-    sleep 1; reap
-    now=$(date +%s)
+    sleep 0.5; reap   # a slot is idle from a job's end to the next tick
+    now=$EPOCHSECONDS
     if [ $((now - last_progress)) -ge 15 ]; then show_progress; last_progress=$now; fi
   done
   [ "$stopping" = 1 ] && break
@@ -168,13 +184,13 @@ for line in "${todo[@]}"; do
   pid_job[$!]=$job
 done
 while [ "${#pid_job[@]}" -gt 0 ]; do
-  sleep 1; reap
-  now=$(date +%s)
+  sleep 0.5; reap
+  now=$EPOCHSECONDS
   if [ $((now - last_progress)) -ge 15 ]; then show_progress; last_progress=$now; fi
 done
 trap - INT TERM
 "$chdqn" sweep status "$root/plan.tsv" --update || echo "run_sweep.sh: cannot refresh $root/plan.tsv" >&2
-show_progress
+show_progress fresh
 elapsed=$(( $(date +%s) - start ))
 not_run=$(( ${#todo[@]} - done_count + already - ${#failed[@]} - ${#interrupted[@]} ))
 summary="sweep $(basename "$root"): $((done_count - already)) of ${#todo[@]} job(s) completed in $((elapsed / 60))m$((elapsed % 60))s"
