@@ -118,7 +118,7 @@ declare -A pid_job=()   # pid -> job id
 failed=()
 interrupted=()
 done_count=$already
-start=$(date +%s)
+start=$EPOCHSECONDS
 stopping=0
 log_of() { printf '%s/logs/%s.log' "$root" "$(printf '%s' "$1" | tr '/#' '__')"; }
 
@@ -126,10 +126,13 @@ log_of() { printf '%s/logs/%s.log' "$root" "$(printf '%s' "$1" | tr '/#' '__')";
 # from the jobs it shares the cores with. So it is recomputed only when a job has ended (at most
 # once a minute) or every 5 minutes, and counted down in between.
 eta_s=''; eta_at=0; eta_ended=-1
+format_eta() {  # seconds -> ~1h05m / ~4m07s, as format_eta in src/config/sweep_progress.cpp
+  if [ "$1" -ge 3600 ]; then printf '~%dh%02dm' $(($1 / 3600)) $(($1 % 3600 / 60))
+  else printf '~%dm%02ds' $(($1 / 60)) $(($1 % 60)); fi
+}
 show_progress() {  # show_progress [fresh]: one progress line; "fresh" recomputes the ETA
-  local now=$EPOCHSECONDS elapsed left eta='?'
-  local ended=$((done_count + ${#failed[@]} + ${#interrupted[@]}))
-  elapsed=$((now - start))
+  local now=$EPOCHSECONDS eta='?' left
+  local ended=$((done_count + ${#failed[@]} + ${#interrupted[@]})) elapsed=$((now - start))
   if [ "${1:-}" = fresh ] || [ $((now - eta_at)) -ge 300 ] ||
      { [ "$ended" != "$eta_ended" ] && [ $((now - eta_at)) -ge 60 ]; }; then
     eta_s=$("$chdqn" sweep eta "$root/plan.tsv" --slots "$jobs" --seconds 2>/dev/null) || eta_s=''
@@ -137,9 +140,7 @@ show_progress() {  # show_progress [fresh]: one progress line; "fresh" recompute
   fi
   case "$eta_s" in
     ''|*[!0-9]*) ;;
-    *) left=$((eta_s - (now - eta_at))); [ "$left" -gt 0 ] || left=0
-       if [ "$left" -ge 3600 ]; then eta=$(printf '~%dh%02dm' $((left / 3600)) $((left % 3600 / 60)))
-       else eta=$(printf '~%dm%02ds' $((left / 60)) $((left % 60))); fi ;;
+    *) left=$((eta_s - (now - eta_at))); eta=$(format_eta $((left > 0 ? left : 0))) ;;
   esac
   printf '[%(%H:%M:%S)T] jobs: %d done, %d running, %d failed, %d interrupted, %d total | elapsed %dm%02ds | ETA %s\n' \
     "$now" "$done_count" "${#pid_job[@]}" "${#failed[@]}" "${#interrupted[@]}" "$total" \
@@ -191,7 +192,7 @@ done
 trap - INT TERM
 "$chdqn" sweep status "$root/plan.tsv" --update || echo "run_sweep.sh: cannot refresh $root/plan.tsv" >&2
 show_progress fresh
-elapsed=$(( $(date +%s) - start ))
+elapsed=$((EPOCHSECONDS - start))
 not_run=$(( ${#todo[@]} - done_count + already - ${#failed[@]} - ${#interrupted[@]} ))
 summary="sweep $(basename "$root"): $((done_count - already)) of ${#todo[@]} job(s) completed in $((elapsed / 60))m$((elapsed % 60))s"
 [ ${#failed[@]} -gt 0 ] && summary="$summary, ${#failed[@]} failed"
