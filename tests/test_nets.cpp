@@ -958,8 +958,11 @@ void trainer_update(Learner& l, std::vector<float>& loss, std::vector<float>& q)
 }
 
 // The same update with the pointer-level calls: max_q for the targets (y in a loop, in the
-// float arithmetic of `reward + gamma * next_max`), regress for loss and backward.
-void regress_update(Learner& l, std::vector<float>& loss, std::vector<float>& q) {
+// float arithmetic of `reward + gamma * next_max`), regress for loss and backward; by_member:
+// each member's Adam update as soon as regress reports its gradient complete (Dqn::train_step),
+// the members it reported appended to `reported`.
+void regress_update(Learner& l, std::vector<float>& loss, std::vector<float>& q,
+                    bool by_member = false, std::vector<int64_t>* reported = nullptr) {
   const ReplayBatch& batch = l.replay->sample(l.rngs);
   const int64_t n = batch.reward.numel();
   std::vector<float> next_max(n), y(n);
@@ -969,9 +972,17 @@ void regress_update(Learner& l, std::vector<float>& loss, std::vector<float>& q)
   const auto gamma = static_cast<float>(kGamma);
   for (int64_t i = 0; i < n; ++i) y[i] = term[i] ? r[i] : r[i] + next_max[i] * gamma;
   l.policy_flat->zero_grad();
+  l.adam->begin_step();
+  MemberDone done;
+  if (by_member) {
+    done = [&](int64_t k) {
+      if (reported != nullptr) reported->push_back(k);
+      l.adam->update_member(k);
+    };
+  }
   l.policy->regress(batch.phi, batch.action, torch::from_blob(y.data(), batch.reward.sizes()), {},
-                    loss.data(), q.data());
-  l.adam->step();
+                    loss.data(), q.data(), done);
+  l.adam->end_step();
 }
 
 }  // namespace
@@ -984,27 +995,37 @@ TEST_CASE("fast implementation: DQN updates through regress / max_q leave the sa
   Learner ref(model, population, NetworkImplementation::kReference);
   Learner head(model, population, NetworkImplementation::kFast);
   Learner pointer(model, population, NetworkImplementation::kFast);
-  std::vector<float> loss[3], q[3];
-  for (int i = 0; i < 3; ++i) {
+  Learner member(model, population, NetworkImplementation::kFast);
+  std::vector<float> loss[4], q[4];
+  for (int i = 0; i < 4; ++i) {
     loss[i].resize(population);
     q[i].resize(population);
   }
+  std::vector<int64_t> reported, expected;
   for (int step = 1; step <= 40; ++step) {
     CAPTURE(step);
     trainer_update(ref, loss[0], q[0]);
     trainer_update(head, loss[1], q[1]);
     regress_update(pointer, loss[2], q[2]);
+    regress_update(member, loss[3], q[3], /*by_member=*/true, &reported);
+    for (int64_t k = 0; k < population; ++k) expected.push_back(k);
     CHECK(loss[0] == loss[1]);
     CHECK(loss[0] == loss[2]);
+    CHECK(loss[0] == loss[3]);
     CHECK(q[0] == q[2]);
+    CHECK(q[0] == q[3]);
     if (step % 15 == 0) {
-      for (Learner* l : {&ref, &head, &pointer}) {
+      for (Learner* l : {&ref, &head, &pointer, &member}) {
         torch::NoGradGuard no_grad;
         l->target_flat->data().copy_(l->policy_flat->data());
       }
     }
   }
+  CHECK(reported == expected);  // every member once per step, in order
   CHECK(same(ref.policy_flat->data(), head.policy_flat->data()));
   CHECK(same(ref.policy_flat->data(), pointer.policy_flat->data()));
+  CHECK(same(ref.policy_flat->data(), member.policy_flat->data()));
   CHECK(same(ref.adam->exp_avg_sq(), pointer.adam->exp_avg_sq()));
+  CHECK(same(ref.adam->exp_avg(), member.adam->exp_avg()));
+  CHECK(same(ref.adam->exp_avg_sq(), member.adam->exp_avg_sq()));
 }

@@ -694,6 +694,37 @@ TEST_CASE("FlatAdam computes exactly what torch::optim::Adam does for a populati
   }
 }
 
+TEST_CASE("FlatAdam: a step taken member by member equals one step of all members",
+          "[runs][adam]") {
+  set_compute_threads(1);
+  torch::manual_seed(1);
+  const int64_t k = 5;
+  QNetwork a(QNetworkOptions(4, 2).hidden({16, 16}).population(k));
+  auto b = std::dynamic_pointer_cast<QNetworkImpl>(a->clone());
+  FlatParameters flat_a(*a, k, true), flat_b(*b, k, true);
+  FlatAdam whole(flat_a, {.lr = 3e-3}), parts(flat_b, {.lr = 3e-3});
+  // Members updated early, in varying order and number (none, some, all); end_step() the rest.
+  const std::vector<std::vector<int64_t>> early = {{}, {0}, {4, 1}, {0, 1, 2, 3, 4}, {2, 2, 3}};
+  for (int step = 0; step < 20; ++step) {
+    const auto x = torch::randn({k, 32, 4});
+    const auto y = torch::randn({k, 32, 2});
+    flat_a.zero_grad();
+    (a->forward(x) - y).square().mean({1, 2}).sum().backward();
+    whole.step();
+    flat_b.zero_grad();
+    (b->forward(x) - y).square().mean({1, 2}).sum().backward();
+    parts.begin_step();
+    for (const int64_t m : early[step % early.size()]) parts.update_member(m);
+    parts.end_step();
+  }
+  CHECK(parts.steps() == whole.steps());
+  CHECK(torch::equal(flat_a.data(), flat_b.data()));
+  CHECK(torch::equal(whole.exp_avg(), parts.exp_avg()));
+  CHECK(torch::equal(whole.exp_avg_sq(), parts.exp_avg_sq()));
+  CHECK_THROWS_AS(parts.update_member(0), std::logic_error);  // outside a step
+  CHECK_THROWS_AS(parts.end_step(), std::logic_error);
+}
+
 // ---- 7. the checkpoint's field list ----------------------------------------------------------
 
 namespace {

@@ -292,17 +292,21 @@ void Dqn<Env>::train_step() {
   const ReplayBatch& batch = replay_.sample(replay_rngs_);
   const torch::Tensor y = td_targets(batch);
   policy_flat_->zero_grad();
+  adam_->begin_step();
+  const bool clip = q.max_grad_norm > 0;
   // Each member's mean loss l(Q(s, a; theta) - y) over its minibatch into step_loss_, its
-  // gradient into the flat buffer, mean Q(s, a) into step_q_.
+  // gradient into the flat buffer, mean Q(s, a) into step_q_. Without clipping, a member's Adam
+  // update runs as soon as its gradient is complete (in cache; the same numbers as after all).
   policy_->regress(batch.phi, batch.action, y,
                    {.huber = q.loss == LossKind::kHuber, .huber_delta = q.huber_delta},
-                   step_loss_.data(), step_q_.data());
-  if (q.max_grad_norm > 0) {  // clip each member's gradient norm
+                   step_loss_.data(), step_q_.data(),
+                   clip ? MemberDone{} : [this](int64_t k) { adam_->update_member(k); });
+  if (clip) {  // clip each member's gradient norm
     torch::NoGradGuard no_grad;
     auto& g = policy_flat_->grad();
     g.mul_(torch::clamp_max(q.max_grad_norm / (g.square().sum(1, true).sqrt() + 1e-6), 1.0));
   }
-  adam_->step();
+  adam_->end_step();  // every member not updated yet
   ++gradient_updates_;
 }
 

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <stdexcept>
 
 #include <torch/torch.h>
 
@@ -113,23 +114,50 @@ FlatAdam::FlatAdam(FlatParameters& params, FlatAdamOptions options)
       exp_avg_(torch::zeros_like(params.data())),
       exp_avg_sq_(torch::zeros_like(params.data())) {}
 
-void FlatAdam::step() {
-  torch::NoGradGuard no_grad;
+void FlatAdam::begin_step() {
+  if (in_step_) throw std::logic_error("FlatAdam: begin_step() twice without end_step()");
   auto& p = params_.data();
-  const auto& grad = params_.grad();
   ++step_;
   if (!kernel_chosen_) {
     kernel_ = choose_kernel(p.numel(), options_);
     kernel_chosen_ = true;
   }
-  const bool flat = p.is_contiguous() && grad.is_contiguous() && exp_avg_.is_contiguous() &&
-                    exp_avg_sq_.is_contiguous();
-  if (kernel_ && flat) {
-    step_fused(p.data_ptr<float>(), grad.data_ptr<float>(), exp_avg_.data_ptr<float>(),
-               exp_avg_sq_.data_ptr<float>(), p.numel(), scalars(options_, step_), *kernel_);
+  fused_step_ = kernel_ && p.is_contiguous() && params_.grad().is_contiguous() &&
+                exp_avg_.is_contiguous() && exp_avg_sq_.is_contiguous();
+  done_.assign(static_cast<std::size_t>(p.size(0)), 0);
+  in_step_ = true;
+}
+
+void FlatAdam::update_member(int64_t k) {
+  if (!in_step_) throw std::logic_error("FlatAdam: update_member() outside a step");
+  if (!fused_step_ || done_.at(static_cast<std::size_t>(k)) != 0) return;
+  const int64_t n = params_.data().size(1);
+  step_fused(params_.data().data_ptr<float>() + k * n, params_.grad().data_ptr<float>() + k * n,
+             exp_avg_.data_ptr<float>() + k * n, exp_avg_sq_.data_ptr<float>() + k * n, n,
+             scalars(options_, step_), *kernel_);
+  done_[static_cast<std::size_t>(k)] = 1;
+}
+
+void FlatAdam::end_step() {
+  if (!in_step_) throw std::logic_error("FlatAdam: end_step() without begin_step()");
+  in_step_ = false;
+  torch::NoGradGuard no_grad;
+  auto& p = params_.data();
+  if (!fused_step_) {
+    step_ops(p, params_.grad(), exp_avg_, exp_avg_sq_, options_, step_);
     return;
   }
-  step_ops(p, grad, exp_avg_, exp_avg_sq_, options_, step_);
+  const int64_t n = p.size(1);
+  const AdamScalars s = scalars(options_, step_);
+  for (int64_t k = 0; k < p.size(0); ++k) {  // runs of members not yet updated, in one pass each
+    if (done_[static_cast<std::size_t>(k)] != 0) continue;
+    int64_t end = k;
+    while (end < p.size(0) && done_[static_cast<std::size_t>(end)] == 0) ++end;
+    step_fused(p.data_ptr<float>() + k * n, params_.grad().data_ptr<float>() + k * n,
+               exp_avg_.data_ptr<float>() + k * n, exp_avg_sq_.data_ptr<float>() + k * n,
+               (end - k) * n, s, *kernel_);
+    k = end;
+  }
 }
 
 }  // namespace chdqn

@@ -10,6 +10,7 @@
 
 #include <cstdint>
 #include <optional>
+#include <vector>
 
 #include <torch/types.h>
 
@@ -34,7 +35,18 @@ class FlatAdam {
   };
 
   FlatAdam(FlatParameters& params, FlatAdamOptions options);
-  void step();
+  // One step of every member.
+  void step() {
+    begin_step();
+    end_step();
+  }
+  // The same step taken member by member, each as soon as its gradient is complete (while it is
+  // in cache): begin_step(), update_member(k) for any members (each at most once), end_step()
+  // for the rest. The same numbers as step(): the update is elementwise, and update_member does
+  // nothing unless the fused pass runs (the ops then update every member in end_step()).
+  void begin_step();
+  void update_member(int64_t k);
+  void end_step();
 
   int64_t steps() const { return step_; }
   torch::Tensor& exp_avg() { return exp_avg_; }        // [K, P]
@@ -47,6 +59,9 @@ class FlatAdam {
   FlatAdamOptions options_;
   std::optional<Kernel> kernel_;
   bool kernel_chosen_ = false;
+  bool fused_step_ = false;      // this step runs the fused pass (kernel_ and flat buffers)
+  std::vector<uint8_t> done_;    // [K]: members this step has updated
+  bool in_step_ = false;
   torch::Tensor exp_avg_;
   torch::Tensor exp_avg_sq_;
   int64_t step_ = 0;

@@ -70,6 +70,20 @@ int64_t hidden_total(const std::vector<LayerRef>& layers) {
   return h;
 }
 
+// Forward of every layer for member k: x [B, in_0] -> outputs[l] [B, out_l] (layer l's ReLU
+// output; the last one is Q).
+void forward_member(const float* x, int64_t k, int64_t batch, const std::vector<LayerRef>& layers,
+                    float* const* outputs) {
+  const std::size_t last = layers.size() - 1;
+  const float* in = x;
+  for (std::size_t l = 0; l <= last; ++l) {
+    const LayerRef& L = layers[l];
+    kernels::linear_forward(batch, L.in, L.out, in, L.weight + k * L.weight_stride,
+                            L.bias + k * L.bias_stride, outputs[l], /*relu=*/l != last);
+    in = outputs[l];
+  }
+}
+
 // Forward of every layer for every member. acts (nullable) receives layer l's ReLU output as a
 // [K, B, out_l] block at offset K * B * (out_0 + .. + out_{l-1}); with acts == nullptr the hidden
 // activations go to two ping-pong halves of `pingpong`.
@@ -79,24 +93,21 @@ void forward_all(const float* x, int64_t k_pop, int64_t batch, const std::vector
   int64_t widest = 0;
   for (std::size_t l = 0; l < last; ++l) widest = std::max(widest, layers[l].out);
   if (acts == nullptr) pingpong.resize(static_cast<std::size_t>(2 * batch * widest));
+  std::vector<float*> outputs(layers.size());
   for (int64_t k = 0; k < k_pop; ++k) {
-    const float* in = x + k * batch * layers[0].in;
     int64_t acts_offset = 0;
     for (std::size_t l = 0; l <= last; ++l) {
       const LayerRef& L = layers[l];
-      float* out = nullptr;
       if (l == last) {
-        out = q + k * batch * L.out;
+        outputs[l] = q + k * batch * L.out;
       } else if (acts != nullptr) {
-        out = acts + acts_offset + k * batch * L.out;
+        outputs[l] = acts + acts_offset + k * batch * L.out;
         acts_offset += k_pop * batch * L.out;
       } else {
-        out = pingpong.data() + (l % 2) * batch * widest;
+        outputs[l] = pingpong.data() + (l % 2) * batch * widest;
       }
-      kernels::linear_forward(batch, L.in, L.out, in, L.weight + k * L.weight_stride,
-                              L.bias + k * L.bias_stride, out, /*relu=*/l != last);
-      in = out;
     }
+    forward_member(x + k * batch * layers[0].in, k, batch, layers, outputs.data());
   }
 }
 
@@ -130,6 +141,14 @@ int64_t libtorch_sum_vec_size() {
   return vec;
 }
 
+// Whether kernels::sum_rows gives LibTorch's sum of [K, B, N] over B member by member: its
+// order was found here, N >= 2, and the reduction is serial (a multi-threaded one may split the
+// columns differently).
+bool member_sums(int64_t k_pop, int64_t batch, int64_t n) {
+  const bool serial = at::get_num_threads() == 1 || k_pop * batch * n < at::internal::GRAIN_SIZE;
+  return libtorch_sum_vec_size() > 0 && serial && n >= 2;
+}
+
 // The bias gradient of a layer: g [K, B, N] summed over B into gb [K, N], as autograd's sum_to
 // does (no reduction at all when B = 1).
 void bias_gradient(const float* g, int64_t k_pop, int64_t batch, int64_t n, float* gb) {
@@ -138,9 +157,7 @@ void bias_gradient(const float* g, int64_t k_pop, int64_t batch, int64_t n, floa
     return;
   }
   const int64_t vec = libtorch_sum_vec_size();
-  // A multi-threaded LibTorch reduction may split the columns differently: then its own sum.
-  const bool serial = at::get_num_threads() == 1 || k_pop * batch * n < at::internal::GRAIN_SIZE;
-  if (vec > 0 && serial && n >= 2) {
+  if (member_sums(k_pop, batch, n)) {
     for (int64_t k = 0; k < k_pop; ++k)
       kernels::sum_rows(g + k * batch * n, batch, n, vec, gb + k * n);
     return;
@@ -192,6 +209,44 @@ void backward_all(const float* x, const float* acts, int64_t k_pop, int64_t batc
   }
 }
 
+// Backward of every layer for member k from dq = dL/dQ [B, A]: x [B, in_0] its input, outputs[l]
+// its layer outputs (forward_member's), `sink` gets each layer's weight [in, out] and bias [out]
+// gradients (valid during the call). The same products as backward_all's for that member; the
+// bias gradients by kernels::sum_rows (the caller has checked member_sums).
+void backward_member(const float* x, int64_t k, int64_t batch, const std::vector<LayerRef>& layers,
+                     const float* const* outputs, const float* dq, FusedMlpScratch& s,
+                     const GradSink& sink) {
+  const std::size_t n = layers.size();
+  int64_t widest = 0, weights = 0, outs = 0;
+  for (const LayerRef& L : layers) {
+    widest = std::max({widest, L.in, L.out});
+    weights = std::max(weights, L.in * L.out);
+    outs = std::max(outs, L.out);
+  }
+  s.grad_a.resize(static_cast<std::size_t>(batch * widest));
+  s.grad_b.resize(s.grad_a.size());
+  s.weight_grad.resize(static_cast<std::size_t>(weights));
+  s.bias_grad.resize(static_cast<std::size_t>(outs));
+  float* buffers[2] = {s.grad_a.data(), s.grad_b.data()};
+  const int64_t vec = libtorch_sum_vec_size();
+  const float* g = dq;  // dL/d(layer output) [B, out]
+  for (std::size_t li = n; li-- > 0;) {
+    const LayerRef& L = layers[li];
+    const float* input = li == 0 ? x : outputs[li - 1];
+    if (batch == 1) {
+      std::copy_n(g, L.out, s.bias_grad.data());
+    } else {
+      kernels::sum_rows(g, batch, L.out, vec, s.bias_grad.data());
+    }
+    kernels::matmul_at_b(batch, L.in, L.out, input, g, s.weight_grad.data());
+    sink(li, s.weight_grad.data(), s.bias_grad.data());
+    if (li == 0) break;
+    float* g_in = buffers[li % 2];  // through layer li - 1's ReLU
+    kernels::matmul_a_bt(batch, L.out, L.in, g, L.weight + k * L.weight_stride, g_in, input);
+    g = g_in;
+  }
+}
+
 // Whether `grad` can take a member-major add: [K, ...] with every member's block row-major.
 bool addable(const torch::Tensor& grad, const torch::Tensor& param) {
   if (!grad.defined() || grad.sizes() != param.sizes() || grad.scalar_type() != torch::kFloat) {
@@ -208,6 +263,12 @@ void add_members(torch::Tensor& grad, const float* src) {
   for (int64_t k = 0; k < members; ++k) {
     kernels::add_inplace(dst + k * grad.stride(0), src + k * per_member, per_member);
   }
+}
+
+// grad[k] += src (member k's block, row-major) for an addable grad.
+void add_member(torch::Tensor& grad, int64_t k, const float* src) {
+  const int64_t per_member = grad.numel() / grad.size(0);
+  kernels::add_inplace(grad.data_ptr<float>() + k * grad.stride(0), src, per_member);
 }
 
 // AccumulateGrad's effect for a parameter: grad += g, or grad = g when there is none yet.
@@ -358,7 +419,7 @@ int64_t fused_mlp_sum_vec_size() { return libtorch_sum_vec_size(); }
 void fused_mlp_regress(const torch::Tensor& x_in, const torch::Tensor& action_in,
                        const torch::Tensor& target_in, const std::vector<torch::Tensor>& weights,
                        const std::vector<torch::Tensor>& biases, double huber_delta, float* loss,
-                       float* mean_q, FusedMlpScratch& s) {
+                       float* mean_q, FusedMlpScratch& s, const MemberDone& member_done) {
   if (weights.empty()) throw std::invalid_argument("fused_mlp: no layers");
   check_input(x_in, weights[0].size(1));
   const int64_t k_pop = x_in.size(0), batch = x_in.size(1);
@@ -373,43 +434,95 @@ void fused_mlp_regress(const torch::Tensor& x_in, const torch::Tensor& action_in
   const auto layers = layer_refs(k_pop, weights, biases);
   const int64_t a_count = layers.back().out;
   const int64_t rows = k_pop * batch;
-  s.acts.resize(static_cast<std::size_t>(rows * hidden_total(layers)));
+  const int64_t* act = action.data_ptr<int64_t>();
+  for (int64_t r = 0; r < rows; ++r) {  // before any member's gradient is touched
+    if (act[r] < 0 || act[r] >= a_count) {
+      throw std::out_of_range(
+          fmt::format("fused_mlp_regress: action {} out of range [0, {})", act[r], a_count));
+    }
+  }
   s.q.resize(static_cast<std::size_t>(rows * a_count));
   s.dq.assign(static_cast<std::size_t>(rows * a_count), 0.0F);
   s.rows.resize(static_cast<std::size_t>(2 * rows));
-  std::vector<float> unused;
-  forward_all(x.data_ptr<float>(), k_pop, batch, layers, s.q.data(), s.acts.data(), unused);
 
-  // Q(s, a), the per-sample loss and dL/dQ(s, a), as autograd differentiates
+  // Q(s, a), the per-sample loss and dL/dQ(s, a) of rows [from, to), as autograd differentiates
   //   (q_sa - y).square().mean(1).sum()   or   huber_loss(q_sa, y, None, delta).mean(1).sum():
   // mean's backward gives 1 / B (a float division), square's 2 d times that, Huber's the
   // clipped d times it (norm 1), and gather's backward adds it into zeros.
-  const int64_t* act = action.data_ptr<int64_t>();
   const float* y = target.data_ptr<float>();
   float* per_sample = s.rows.data();
   float* q_sa = s.rows.data() + rows;
   const float go = 1.0F / static_cast<float>(batch);
   const auto delta = static_cast<float>(huber_delta);
-  for (int64_t r = 0; r < rows; ++r) {
-    const int64_t a = act[r];
-    if (a < 0 || a >= a_count) {
-      throw std::out_of_range(
-          fmt::format("fused_mlp_regress: action {} out of range [0, {})", a, a_count));
+  const auto loss_rows = [&](int64_t from, int64_t to) {
+    for (int64_t r = from; r < to; ++r) {
+      const int64_t a = act[r];
+      const float q = s.q[r * a_count + a];
+      const float d = q - y[r];
+      float l = 0.0F, g = 0.0F;
+      if (huber_delta <= 0) {
+        l = d * d;
+        g = go * (2.0F * d);
+      } else {
+        const float z = std::abs(d);
+        l = z < delta ? 0.5F * z * z : delta * (z - 0.5F * delta);
+        g = d <= -delta ? -1.0F * go * delta : d >= delta ? 1.0F * go * delta : 1.0F * d * go;
+      }
+      per_sample[r] = l;
+      q_sa[r] = q;
+      s.dq[r * a_count + a] = 0.0F + g;
     }
-    const float q = s.q[r * a_count + a];
-    const float d = q - y[r];
-    float l = 0.0F, g = 0.0F;
-    if (huber_delta <= 0) {
-      l = d * d;
-      g = go * (2.0F * d);
-    } else {
-      const float z = std::abs(d);
-      l = z < delta ? 0.5F * z * z : delta * (z - 0.5F * delta);
-      g = d <= -delta ? -1.0F * go * delta : d >= delta ? 1.0F * go * delta : 1.0F * d * go;
+  };
+
+  // Member by member (forward, loss, backward, gradient, member_done(k)) while its activations,
+  // weights and gradients are in cache, when every gradient can be added member by member and
+  // the bias sums taken per member; otherwise layer by layer for all members, as autograd's
+  // backward of fused_mlp. The same products and sums either way, so the same bits.
+  bool by_member = true;
+  for (std::size_t l = 0; l < layers.size(); ++l) {
+    by_member = by_member && (batch == 1 || member_sums(k_pop, batch, layers[l].out));
+    for (const torch::Tensor* p : {&weights[l], &biases[l]}) {
+      by_member = by_member && (!p->requires_grad() || addable(p->grad(), *p));
     }
-    per_sample[r] = l;
-    q_sa[r] = q;
-    s.dq[r * a_count + a] = 0.0F + g;
+  }
+  const float* xp = x.data_ptr<float>();
+  if (by_member) {
+    std::vector<float*> outputs(layers.size());
+    s.acts.resize(static_cast<std::size_t>(batch * hidden_total(layers)));
+    for (int64_t k = 0; k < k_pop; ++k) {
+      int64_t offset = 0;
+      for (std::size_t l = 0; l + 1 < layers.size(); ++l) {
+        outputs[l] = s.acts.data() + offset;
+        offset += batch * layers[l].out;
+      }
+      outputs.back() = s.q.data() + k * batch * a_count;
+      const float* xk = xp + k * batch * layers[0].in;
+      forward_member(xk, k, batch, layers, outputs.data());
+      loss_rows(k * batch, (k + 1) * batch);
+      backward_member(xk, k, batch, layers, outputs.data(), s.dq.data() + k * batch * a_count, s,
+                      [&](std::size_t l, const float* w, const float* b) {
+                        torch::Tensor weight = weights[l];
+                        torch::Tensor bias = biases[l];
+                        if (weight.requires_grad()) add_member(weight.mutable_grad(), k, w);
+                        if (bias.requires_grad()) add_member(bias.mutable_grad(), k, b);
+                      });
+      if (member_done) member_done(k);
+    }
+  } else {
+    s.acts.resize(static_cast<std::size_t>(rows * hidden_total(layers)));
+    std::vector<float> unused;
+    forward_all(xp, k_pop, batch, layers, s.q.data(), s.acts.data(), unused);
+    loss_rows(0, rows);
+    backward_all(xp, s.acts.data(), k_pop, batch, layers, s.dq.data(), nullptr, s,
+                 [&](std::size_t l, const float* w, const float* b) {
+                   torch::Tensor weight = weights[l];
+                   torch::Tensor bias = biases[l];
+                   if (weight.requires_grad()) accumulate(weight, w);
+                   if (bias.requires_grad()) accumulate(bias, b);
+                 });
+    if (member_done) {
+      for (int64_t k = 0; k < k_pop; ++k) member_done(k);
+    }
   }
   // The means by LibTorch itself, on tensors of the reference's shapes ([K, B] -> [K]).
   const auto options = torch::TensorOptions().dtype(torch::kFloat);
@@ -417,14 +530,6 @@ void fused_mlp_regress(const torch::Tensor& x_in, const torch::Tensor& action_in
   const auto q_k = torch::from_blob(q_sa, {k_pop, batch}, options).mean(1);
   std::copy_n(loss_k.data_ptr<float>(), k_pop, loss);
   std::copy_n(q_k.data_ptr<float>(), k_pop, mean_q);
-
-  backward_all(x.data_ptr<float>(), s.acts.data(), k_pop, batch, layers, s.dq.data(), nullptr, s,
-               [&](std::size_t l, const float* w, const float* b) {
-                 torch::Tensor weight = weights[l];
-                 torch::Tensor bias = biases[l];
-                 if (weight.requires_grad()) accumulate(weight, w);
-                 if (bias.requires_grad()) accumulate(bias, b);
-               });
 }
 
 }  // namespace chdqn

@@ -209,13 +209,14 @@ int64_t count_parameters(const torch::nn::Module& module) {
 
 void QNetworkImpl::regress(const torch::Tensor& phi, const torch::Tensor& action,
                            const torch::Tensor& target, const RegressionLoss& loss_kind,
-                           float* loss, float* mean_q) {
+                           float* loss, float* mean_q, const MemberDone& member_done) {
   const int64_t k_pop = options.population();
   if (options.implementation() == NetworkImplementation::kFast) {
     std::vector<torch::Tensor> weights, biases;
     layer_parameters(weights, biases);
     fused_mlp_regress(phi, action, target, weights, biases,
-                      loss_kind.huber ? loss_kind.huber_delta : 0.0, loss, mean_q, mlp_scratch_);
+                      loss_kind.huber ? loss_kind.huber_delta : 0.0, loss, mean_q, mlp_scratch_,
+                      member_done);
     return;
   }
   const torch::Tensor q_sa = head(phi).gather(2, action.unsqueeze(2)).squeeze(2);  // [K, B]

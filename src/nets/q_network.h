@@ -112,8 +112,12 @@ class QNetworkImpl : public torch::nn::Cloneable<QNetworkImpl> {
   // td.square() (or Huber: where(|td| <= delta, 0.5 td^2, delta (|td| - delta / 2))) ->
   // .mean(1) -> .sum().backward() computes (the reference runs just that); mean_q[k]
   // receives mean over b of Q(s, a). phi [K, B, F], action [K, B] int64, target [K, B] float.
+  // member_done(k), if set, may be called once member k's gradient is complete (the fast
+  // implementation: in member order, each right after that member's backward when it can run
+  // member by member, fused_mlp_regress); the reference never calls it.
   void regress(const torch::Tensor& phi, const torch::Tensor& action, const torch::Tensor& target,
-               const RegressionLoss& loss_kind, float* loss, float* mean_q);
+               const RegressionLoss& loss_kind, float* loss, float* mean_q,
+               const MemberDone& member_done = {});
   // out[k * B + b] = max over a of Q_k(phi[k, b])[a], no autograd: head(phi).amax(2).
   void max_q(const torch::Tensor& phi, float* out);
 
