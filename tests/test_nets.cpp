@@ -683,6 +683,18 @@ TEST_CASE("fast implementation: FeatureMap is the tensor feature map", "[nets][f
   const float* a = args.data_ptr<float>();
   for (int i = 0; i < 100000; ++i) c[i] = kernels::cos(a[i]);
   CHECK(same(torch::tensor(c), torch::cos(args)));
+  // cos_n (16 at a time where SLEEF's AVX-512 cosf checked out) gives cos()'s bits, on vector
+  // bodies and tails alike, in place or not.
+  if (__builtin_cpu_supports("avx512f")) CHECK(kernels::cos_n_vectorized());
+  for (const int64_t n : {int64_t{1}, int64_t{15}, int64_t{16}, int64_t{17}, int64_t{100000}}) {
+    CAPTURE(n);
+    std::vector<float> v(a, a + n);
+    std::vector<float> out(n);
+    kernels::cos_n(v.data(), out.data(), n);
+    CHECK(std::memcmp(out.data(), c.data(), n * sizeof(float)) == 0);
+    kernels::cos_n(v.data(), v.data(), n);
+    CHECK(std::memcmp(v.data(), out.data(), n * sizeof(float)) == 0);
+  }
   // The frequency tables are the layers' buffers.
   CHECK(same(torch::tensor(fourier_frequencies(6)), FourierLayer(6)->frequencies));
   CHECK(same(torch::tensor(coupled_fourier_frequencies(3, 2)).reshape({3, 27}),

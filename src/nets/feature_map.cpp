@@ -1,5 +1,7 @@
 #include "nets/feature_map.h"
 
+#include <immintrin.h>
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -54,6 +56,27 @@ std::vector<float> coupled_fourier_frequencies(int64_t input_dim, int64_t degree
   }
   return c;
 }
+
+namespace {
+
+// arg[col] = sum over i < d of u[i] * c[i * m + col] for col < m, accumulated over i in order
+// from 0 with fused multiply-adds - std::fma(u[i], c, arg) per element - 16 columns at a time.
+__attribute__((target("avx512f"))) void coupled_arguments_avx512(const float* u, int64_t d,
+                                                                 const float* c, int64_t m,
+                                                                 float* arg) {
+  for (int64_t col = 0; col < m; col += 16) {
+    const __mmask16 lanes = m - col >= 16 ? static_cast<__mmask16>(0xFFFF)
+                                          : static_cast<__mmask16>((1U << (m - col)) - 1);
+    __m512 acc = _mm512_setzero_ps();
+    for (int64_t i = 0; i < d; ++i) {
+      acc = _mm512_fmadd_ps(_mm512_set1_ps(u[i]), _mm512_maskz_loadu_ps(lanes, c + i * m + col),
+                            acc);
+    }
+    _mm512_mask_storeu_ps(arg + col, lanes, acc);
+  }
+}
+
+}  // namespace
 
 FeatureMap::FeatureMap(const FeatureMapOptions& o)
     : basis_(o.basis),
@@ -122,11 +145,12 @@ int64_t FeatureMap::compute(const float* obs, float* out) const {
       }
       return clamped;
     case Basis::kFourier:
-      for (int64_t i = 0; i < d; ++i) {
+      for (int64_t i = 0; i < d; ++i) {  // the arguments u * f_k, then all their cosines
         const float u = normalise(i) + 1.0F;
         float* t = out + i * (n + 1);
-        for (int64_t k = 0; k <= n; ++k) t[k] = kernels::cos(u * frequencies_[k]);
+        for (int64_t k = 0; k <= n; ++k) t[k] = u * frequencies_[k];
       }
+      kernels::cos_n(out, out, d * (n + 1));
       return clamped;
     case Basis::kFourierCoupled: {
       std::vector<float> u(static_cast<std::size_t>(d));
@@ -138,15 +162,21 @@ int64_t FeatureMap::compute(const float* obs, float* out) const {
       // The GEMM's dot product, accumulated over the D dimensions in order: with fused
       // multiply-adds where the CPU has them (OpenBLAS's Haswell and later kernels), else as a
       // multiply and an add (its older kernels).
+      static const bool avx512 = __builtin_cpu_supports("avx512f");
       static const bool fma = __builtin_cpu_supports("fma");
-      for (int64_t col = 0; col < m; ++col) {
-        float arg = 0.0F;
-        for (int64_t i = 0; i < d; ++i) {
-          const float c = frequencies_[i * m + col];
-          arg = fma ? std::fma(u[i], c, arg) : arg + u[i] * c;
+      if (avx512) {
+        coupled_arguments_avx512(u.data(), d, frequencies_.data(), m, out);
+      } else {
+        for (int64_t col = 0; col < m; ++col) {
+          float arg = 0.0F;
+          for (int64_t i = 0; i < d; ++i) {
+            const float c = frequencies_[i * m + col];
+            arg = fma ? std::fma(u[i], c, arg) : arg + u[i] * c;
+          }
+          out[col] = arg;
         }
-        out[col] = kernels::cos(arg);
       }
+      kernels::cos_n(out, out, m);
       return clamped;
     }
   }

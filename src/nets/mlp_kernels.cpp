@@ -1,11 +1,13 @@
 #include "nets/mlp_kernels.h"
 
 #include <dlfcn.h>
+#include <immintrin.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <limits>
 #include <map>
 #include <random>
 #include <stdexcept>
@@ -351,5 +353,103 @@ float cos(float x) {
   static const CosFn fn = libtorch_cos();
   return fn(x);
 }
+
+namespace {
+
+#pragma GCC push_options
+#pragma GCC target("avx512f")
+using Cos16Fn = __m512 (*)(__m512);
+
+// SLEEF's vector cosf takes its fast argument reduction for all lanes at once when every lane has
+// |x| < 125 (TRIGRANGEMAX2f) and a slower one for all lanes otherwise, so a lane's bits can
+// depend on the other lanes. Within the range the vector function gives the scalar one's bits
+// (SLEEF's purecfma build: every float with |x| < 125 compared, docs/performance.md); a vector
+// with any lane outside it (or NaN) is computed one element at a time by `scalar`.
+constexpr float kVectorCosRange = 125.0F;
+
+__attribute__((target("avx512f"))) void cos16_loop(Cos16Fn fn, CosFn scalar, const float* x,
+                                                   float* out, int64_t n) {
+  const __m512 range = _mm512_set1_ps(kVectorCosRange);
+  for (int64_t i = 0; i < n; i += 16) {
+    const __mmask16 lanes =
+        n - i >= 16 ? static_cast<__mmask16>(0xFFFF) : static_cast<__mmask16>((1U << (n - i)) - 1);
+    const __m512 v = _mm512_maskz_loadu_ps(lanes, x + i);  // unused lanes: 0, in range
+    if (_mm512_cmp_ps_mask(_mm512_abs_ps(v), range, _CMP_LT_OQ) == 0xFFFF) {  // NaN: false
+      _mm512_mask_storeu_ps(out + i, lanes, fn(v));
+    } else {
+      for (int64_t j = i; j < std::min<int64_t>(n, i + 16); ++j) out[j] = scalar(x[j]);
+    }
+  }
+}
+#pragma GCC pop_options
+
+// Probe values for the 16-lane cosine: a fine grid over the features' argument range, the
+// neighbourhoods of multiples of pi / 2, random bit patterns within the vector range and of
+// every exponent, and special values (those out of range take the scalar path).
+std::vector<float> cos_probes() {
+  std::vector<float> v;
+  for (int i = -16384; i <= 16384; ++i) v.push_back(static_cast<float>(i) / 128.0F);
+  for (int m = -200; m <= 200; ++m) {
+    float x = static_cast<float>(m * 1.5707963267948966);
+    for (int s = 0; s < 8; ++s) {
+      v.push_back(x);
+      x = std::nextafter(x, 1e30F);
+    }
+  }
+  for (const float x : {0.0F, -0.0F, 1e-45F, -1e-45F, 1e-38F, 1e30F, -1e30F, 3.4e38F, -3.4e38F,
+                        std::numeric_limits<float>::infinity(),
+                        -std::numeric_limits<float>::infinity(),
+                        std::numeric_limits<float>::quiet_NaN()}) {
+    v.push_back(x);
+  }
+  std::mt19937 gen(20261215);
+  std::vector<float> raw;
+  for (int i = 0; i < 65536; ++i) {
+    const uint32_t bits = gen();
+    float x = 0;
+    std::memcpy(&x, &bits, sizeof x);
+    raw.push_back(x);
+    if (std::isfinite(x)) v.push_back(std::fmod(x, kVectorCosRange));  // full precision, in range
+  }
+  v.insert(v.end(), raw.begin(), raw.end());
+  return v;
+}
+
+bool same_cos_bits(float a, float b) {
+  if (std::isnan(a) || std::isnan(b)) return std::isnan(a) && std::isnan(b);
+  return std::memcmp(&a, &b, sizeof a) == 0;
+}
+
+// The 16-lane SLEEF cosine if cos() is SLEEF's and it reproduces cos() on the probes.
+Cos16Fn vector_cos() {
+  if (!__builtin_cpu_supports("avx512f") || libtorch_cos() == &std_cos) return nullptr;
+  auto* fn = reinterpret_cast<Cos16Fn>(dlsym(RTLD_DEFAULT, "Sleef_cosf16_u10avx512f"));
+  if (fn == nullptr) return nullptr;
+  const std::vector<float> probes = cos_probes();
+  std::vector<float> out(probes.size());
+  cos16_loop(fn, libtorch_cos(), probes.data(), out.data(), static_cast<int64_t>(probes.size()));
+  for (std::size_t i = 0; i < probes.size(); ++i) {
+    if (!same_cos_bits(out[i], cos(probes[i]))) return nullptr;
+  }
+  return fn;
+}
+
+Cos16Fn cos16() {
+  static const Cos16Fn fn = vector_cos();
+  return fn;
+}
+
+}  // namespace
+
+void cos_n(const float* x, float* out, int64_t n) {
+  if (const Cos16Fn fn = cos16()) {
+    static const CosFn scalar = libtorch_cos();
+    cos16_loop(fn, scalar, x, out, n);
+    return;
+  }
+  for (int64_t i = 0; i < n; ++i) out[i] = cos(x[i]);
+}
+
+bool cos_n_vectorized() { return cos16() != nullptr; }
 
 }  // namespace chdqn::kernels

@@ -54,8 +54,17 @@ void add_inplace(float* dst, const float* src, int64_t size);
 void sum_rows(const float* g, int64_t rows, int64_t cols, int64_t vec_size, float* out);
 // cos(x) as LibTorch's CPU kernel computes it: SLEEF's cosf (1.0-ulp variant) on CPUs where
 // LibTorch runs its AVX2 / AVX-512 kernels (the scalar FMA build of the same algorithm gives the
-// same bits as the vector ones), std::cos where it runs its default kernels (no AVX2 + FMA, or
-// ATEN_CPU_CAPABILITY=default).
+// same bits as the vector ones for |x| < 125, the range of the features' arguments; beyond it, or
+// next to a NaN, SLEEF's vector functions switch every lane of the vector to a slower reduction,
+// so LibTorch's bits there depend on the neighbouring elements), std::cos where it runs its
+// default kernels (no AVX2 + FMA, or ATEN_CPU_CAPABILITY=default).
 float cos(float x);
+// out[i] = cos(x[i]) for i < n (out may be x): the bits of cos(), 16 at a time by SLEEF's
+// AVX-512 u10 cosf where cos() is SLEEF's, every lane of the 16 is within |x| < 125 and that
+// function has given cos()'s bits on probe values (checked once per process); one at a time
+// otherwise.
+void cos_n(const float* x, float* out, int64_t n);
+// Whether cos_n runs 16 at a time (for tests and reports).
+bool cos_n_vectorized();
 
 }  // namespace chdqn::kernels
