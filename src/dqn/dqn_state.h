@@ -96,20 +96,21 @@ std::vector<std::vector<double>> Dqn<Env>::evaluate(const std::vector<int64_t>& 
   std::vector<typename Env::Obs> obs(n);
   std::vector<double> ret(n, 0.0);
   for (std::size_t i = 0; i < n; ++i) obs[i] = agents_[which[i]].eval_env.reset(*rngs[i]);
-  torch::Tensor obs_in = torch::zeros({k_, 1, kObsDim});
+  // The acting path's calls (features_into, greedy_actions: the first argmax of Q), on every
+  // member's slot; members not evaluated see zeros.
+  std::vector<float> obs_in(static_cast<std::size_t>(k_ * kObsDim), 0.0F);
+  std::vector<float> phi(static_cast<std::size_t>(k_ * replay_.feature_dim()));
+  std::vector<int64_t> greedy(static_cast<std::size_t>(k_));
   std::size_t running = episodes > 0 ? n : 0;
   while (running > 0) {
-    float* o = obs_in.data_ptr<float>();
     for (std::size_t i = 0; i < n; ++i)
-      std::copy_n(obs[i].begin(), kObsDim, o + which[i] * kObsDim);
-    const torch::Tensor q = policy_->head(policy_->features(obs_in));  // [K, 1, A]
-    const int64_t a = q.size(2);
-    const float* qv = q.data_ptr<float>();
+      std::copy_n(obs[i].begin(), kObsDim, obs_in.data() + which[i] * kObsDim);
+    policy_->features_into(obs_in.data(), phi.data());
+    policy_->greedy_actions(phi.data(), greedy.data());
     for (std::size_t i = 0; i < n; ++i) {
       if (static_cast<int>(returns[i].size()) == episodes) continue;
       Env& env = agents_[which[i]].eval_env;
-      const float* row = qv + which[i] * a;
-      const auto r = env.step(static_cast<int>(std::max_element(row, row + a) - row));
+      const auto r = env.step(static_cast<int>(greedy[which[i]]));
       ret[i] += r.reward;
       obs[i] = r.obs;
       if (r.terminated || r.truncated) {
