@@ -971,8 +971,8 @@ void trainer_update(Learner& l, std::vector<float>& loss, std::vector<float>& q)
 
 // The same update with the pointer-level calls: max_q for the targets (y in a loop, in the
 // float arithmetic of `reward + gamma * next_max`), regress for loss and backward; by_member:
-// each member's Adam update as soon as regress reports its gradient complete (Dqn::train_step),
-// the members it reported appended to `reported`.
+// each member's gradient zeroed and its Adam update taken through regress's hooks
+// (Dqn::train_step), the hook calls appended to `reported` (k + 1 before, -(k + 1) after).
 void regress_update(Learner& l, std::vector<float>& loss, std::vector<float>& q,
                     bool by_member = false, std::vector<int64_t>* reported = nullptr) {
   const ReplayBatch& batch = l.replay->sample(l.rngs);
@@ -983,17 +983,26 @@ void regress_update(Learner& l, std::vector<float>& loss, std::vector<float>& q,
   const bool* term = batch.terminated.data_ptr<bool>();
   const auto gamma = static_cast<float>(kGamma);
   for (int64_t i = 0; i < n; ++i) y[i] = term[i] ? r[i] : r[i] + next_max[i] * gamma;
-  l.policy_flat->zero_grad();
   l.adam->begin_step();
-  MemberDone done;
+  MemberHooks hooks;
   if (by_member) {
-    done = [&](int64_t k) {
-      if (reported != nullptr) reported->push_back(k);
+    {  // garbage in the gradients: only the hooks' zeroing may make the result right
+      torch::NoGradGuard no_grad;
+      l.policy_flat->grad().fill_(7.0F);
+    }
+    hooks.before = [&](int64_t k) {
+      if (reported != nullptr) reported->push_back(k + 1);
+      l.policy_flat->zero_grad(k);
+    };
+    hooks.after = [&](int64_t k) {
+      if (reported != nullptr) reported->push_back(-(k + 1));
       l.adam->update_member(k);
     };
+  } else {
+    l.policy_flat->zero_grad();
   }
   l.policy->regress(batch.phi, batch.action, torch::from_blob(y.data(), batch.reward.sizes()), {},
-                    loss.data(), q.data(), done);
+                    loss.data(), q.data(), hooks);
   l.adam->end_step();
 }
 
@@ -1020,7 +1029,10 @@ TEST_CASE("fast implementation: DQN updates through regress / max_q leave the sa
     trainer_update(head, loss[1], q[1]);
     regress_update(pointer, loss[2], q[2]);
     regress_update(member, loss[3], q[3], /*by_member=*/true, &reported);
-    for (int64_t k = 0; k < population; ++k) expected.push_back(k);
+    for (int64_t k = 0; k < population; ++k) {  // member by member: before(k), after(k)
+      expected.push_back(k + 1);
+      expected.push_back(-(k + 1));
+    }
     CHECK(loss[0] == loss[1]);
     CHECK(loss[0] == loss[2]);
     CHECK(loss[0] == loss[3]);
@@ -1033,7 +1045,7 @@ TEST_CASE("fast implementation: DQN updates through regress / max_q leave the sa
       }
     }
   }
-  CHECK(reported == expected);  // every member once per step, in order
+  CHECK(reported == expected);  // every member once per step, in order, around its backward
   CHECK(same(ref.policy_flat->data(), head.policy_flat->data()));
   CHECK(same(ref.policy_flat->data(), pointer.policy_flat->data()));
   CHECK(same(ref.policy_flat->data(), member.policy_flat->data()));

@@ -218,8 +218,9 @@ struct Learner {
     std::copy_n(q.data_ptr<float>(), mean_q.size(), mean_q.begin());
   }
 
-  // The same update through the fast path's calls, each member's Adam update right after its
-  // backward as in Dqn::train_step (bit-identical; tests/test_nets.cpp).
+  // The same update through the fast path's calls, each member's gradient zeroed right before and
+  // its Adam update right after its backward as in Dqn::train_step (bit-identical;
+  // tests/test_nets.cpp).
   std::vector<float> next_max, y;
   void regress_update() {
     const ReplayBatch& batch = replay->sample(replay_rngs);
@@ -231,10 +232,11 @@ struct Learner {
     const bool* term = batch.terminated.data_ptr<bool>();
     const auto gamma = static_cast<float>(kGamma);
     for (int64_t i = 0; i < n; ++i) y[i] = term[i] ? r[i] : r[i] + next_max[i] * gamma;
-    policy_flat->zero_grad();
     adam->begin_step();
     policy->regress(batch.phi, batch.action, torch::from_blob(y.data(), batch.reward.sizes()), {},
-                    loss.data(), mean_q.data(), [this](int64_t k) { adam->update_member(k); });
+                    loss.data(), mean_q.data(),
+                    {.before = [this](int64_t k) { policy_flat->zero_grad(k); },
+                     .after = [this](int64_t k) { adam->update_member(k); }});
     adam->end_step();
   }
 

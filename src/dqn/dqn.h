@@ -291,16 +291,17 @@ void Dqn<Env>::train_step() {
   const auto& q = config_.dqn;
   const ReplayBatch& batch = replay_.sample(replay_rngs_);
   const torch::Tensor y = td_targets(batch);
-  policy_flat_->zero_grad();
   adam_->begin_step();
   const bool clip = q.max_grad_norm > 0;
   // Each member's mean loss l(Q(s, a; theta) - y) over its minibatch into step_loss_, its
-  // gradient into the flat buffer, mean Q(s, a) into step_q_. Without clipping, a member's Adam
-  // update runs as soon as its gradient is complete (in cache; the same numbers as after all).
+  // gradient into the flat buffer (its row zeroed first), mean Q(s, a) into step_q_. Without
+  // clipping, a member's Adam update runs as soon as its gradient is complete (while it is in
+  // cache; the same numbers as one step after all members).
+  MemberHooks hooks{.before = [this](int64_t k) { policy_flat_->zero_grad(k); }};
+  if (!clip) hooks.after = [this](int64_t k) { adam_->update_member(k); };
   policy_->regress(batch.phi, batch.action, y,
                    {.huber = q.loss == LossKind::kHuber, .huber_delta = q.huber_delta},
-                   step_loss_.data(), step_q_.data(),
-                   clip ? MemberDone{} : [this](int64_t k) { adam_->update_member(k); });
+                   step_loss_.data(), step_q_.data(), hooks);
   if (clip) {  // clip each member's gradient norm
     torch::NoGradGuard no_grad;
     auto& g = policy_flat_->grad();

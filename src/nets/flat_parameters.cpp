@@ -1,5 +1,6 @@
 #include "nets/flat_parameters.h"
 
+#include <algorithm>
 #include <stdexcept>
 
 #include <fmt/format.h>
@@ -31,6 +32,14 @@ FlatParameters::FlatParameters(torch::nn::Module& module, int64_t population, bo
     if (with_grad) p.mutable_grad() = grad_.narrow(1, offset, n).view(p.sizes());
     offset += n;
   }
+}
+
+void FlatParameters::zero_grad(int64_t k) {
+  if (k < 0 || k >= grad_.size(0)) {
+    throw std::out_of_range(fmt::format("FlatParameters::zero_grad: member {} of {}", k, grad_.size(0)));
+  }
+  const int64_t p = grad_.size(1);
+  std::fill_n(grad_.data_ptr<float>() + k * p, p, 0.0F);
 }
 
 }  // namespace chdqn

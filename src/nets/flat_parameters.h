@@ -27,6 +27,7 @@ class FlatParameters {
   int64_t population() const { return data_.size(0); }
   int64_t per_member() const { return data_.size(1); }
   void zero_grad() { grad_.zero_(); }
+  void zero_grad(int64_t k);  // member k's row only (plain memory, no tensor op)
 
  private:
   torch::Tensor data_;

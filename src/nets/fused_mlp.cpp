@@ -419,7 +419,7 @@ int64_t fused_mlp_sum_vec_size() { return libtorch_sum_vec_size(); }
 void fused_mlp_regress(const torch::Tensor& x_in, const torch::Tensor& action_in,
                        const torch::Tensor& target_in, const std::vector<torch::Tensor>& weights,
                        const std::vector<torch::Tensor>& biases, double huber_delta, float* loss,
-                       float* mean_q, FusedMlpScratch& s, const MemberDone& member_done) {
+                       float* mean_q, FusedMlpScratch& s, const MemberHooks& hooks) {
   if (weights.empty()) throw std::invalid_argument("fused_mlp: no layers");
   check_input(x_in, weights[0].size(1));
   const int64_t k_pop = x_in.size(0), batch = x_in.size(1);
@@ -474,7 +474,7 @@ void fused_mlp_regress(const torch::Tensor& x_in, const torch::Tensor& action_in
     }
   };
 
-  // Member by member (forward, loss, backward, gradient, member_done(k)) while its activations,
+  // Member by member (before(k), forward, loss, backward, gradient, after(k)) while its activations,
   // weights and gradients are in cache, when every gradient can be added member by member and
   // the bias sums taken per member; otherwise layer by layer for all members, as autograd's
   // backward of fused_mlp. The same products and sums either way, so the same bits.
@@ -497,6 +497,7 @@ void fused_mlp_regress(const torch::Tensor& x_in, const torch::Tensor& action_in
       }
       outputs.back() = s.q.data() + k * batch * a_count;
       const float* xk = xp + k * batch * layers[0].in;
+      if (hooks.before) hooks.before(k);
       forward_member(xk, k, batch, layers, outputs.data());
       loss_rows(k * batch, (k + 1) * batch);
       backward_member(xk, k, batch, layers, outputs.data(), s.dq.data() + k * batch * a_count, s,
@@ -506,9 +507,12 @@ void fused_mlp_regress(const torch::Tensor& x_in, const torch::Tensor& action_in
                         if (weight.requires_grad()) add_member(weight.mutable_grad(), k, w);
                         if (bias.requires_grad()) add_member(bias.mutable_grad(), k, b);
                       });
-      if (member_done) member_done(k);
+      if (hooks.after) hooks.after(k);
     }
   } else {
+    if (hooks.before) {
+      for (int64_t k = 0; k < k_pop; ++k) hooks.before(k);
+    }
     s.acts.resize(static_cast<std::size_t>(rows * hidden_total(layers)));
     std::vector<float> unused;
     forward_all(xp, k_pop, batch, layers, s.q.data(), s.acts.data(), unused);
@@ -520,8 +524,8 @@ void fused_mlp_regress(const torch::Tensor& x_in, const torch::Tensor& action_in
                    if (weight.requires_grad()) accumulate(weight, w);
                    if (bias.requires_grad()) accumulate(bias, b);
                  });
-    if (member_done) {
-      for (int64_t k = 0; k < k_pop; ++k) member_done(k);
+    if (hooks.after) {
+      for (int64_t k = 0; k < k_pop; ++k) hooks.after(k);
     }
   }
   // The means by LibTorch itself, on tensors of the reference's shapes ([K, B] -> [K]).

@@ -57,20 +57,25 @@ void fused_mlp_max_q(const torch::Tensor& x, const std::vector<torch::Tensor>& w
                      const std::vector<torch::Tensor>& biases, float* out,
                      FusedMlpScratch& scratch);
 
-// Called with k once member k's gradient is complete (see fused_mlp_regress).
-using MemberDone = std::function<void(int64_t k)>;
+// Called around each member's share of a regression step (fused_mlp_regress): before(k) before
+// anything is added to member k's gradient (e.g. to zero it), after(k) once it is complete (e.g.
+// its optimizer update). Each is called once for every member, in member order; unset: skipped.
+struct MemberHooks {
+  std::function<void(int64_t k)> before;
+  std::function<void(int64_t k)> after;
+};
 
 // The regression step of QNetworkImpl::regress: x [K, B, in_0] float, action [K, B] int64,
 // target [K, B] float (all contiguous); huber_delta <= 0 for the squared error. Writes loss[k]
 // and mean_q[k] and adds the gradient of sum_k loss_k into the parameters' .grad().
-// member_done (if set) is called for every member in order, as soon as that member's gradient
-// has been added: member by member, right after its own forward and backward (while its
-// parameters and gradients are in cache), where every parameter's .grad() is a member-major
-// buffer (FlatParameters) and the bias sums can be taken per member; otherwise after all.
+// The hooks run member by member around each member's own forward and backward (while its
+// parameters and gradients are in cache) where every parameter's .grad() is a member-major
+// buffer (FlatParameters) and the bias sums can be taken per member; otherwise every before(k)
+// first and every after(k) at the end.
 void fused_mlp_regress(const torch::Tensor& x, const torch::Tensor& action,
                        const torch::Tensor& target, const std::vector<torch::Tensor>& weights,
                        const std::vector<torch::Tensor>& biases, double huber_delta, float* loss,
-                       float* mean_q, FusedMlpScratch& scratch, const MemberDone& member_done = {});
+                       float* mean_q, FusedMlpScratch& scratch, const MemberHooks& hooks = {});
 
 // The vector width (8 or 16) whose summation order kernels::sum_rows found LibTorch's sum to use
 // here, or 0 if neither matched (then bias gradients are summed by at::sum). For tests and

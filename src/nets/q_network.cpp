@@ -209,19 +209,25 @@ int64_t count_parameters(const torch::nn::Module& module) {
 
 void QNetworkImpl::regress(const torch::Tensor& phi, const torch::Tensor& action,
                            const torch::Tensor& target, const RegressionLoss& loss_kind,
-                           float* loss, float* mean_q, const MemberDone& member_done) {
+                           float* loss, float* mean_q, const MemberHooks& hooks) {
   const int64_t k_pop = options.population();
   if (options.implementation() == NetworkImplementation::kFast) {
     std::vector<torch::Tensor> weights, biases;
     layer_parameters(weights, biases);
     fused_mlp_regress(phi, action, target, weights, biases,
                       loss_kind.huber ? loss_kind.huber_delta : 0.0, loss, mean_q, mlp_scratch_,
-                      member_done);
+                      hooks);
     return;
+  }
+  if (hooks.before) {
+    for (int64_t k = 0; k < k_pop; ++k) hooks.before(k);
   }
   const torch::Tensor q_sa = head(phi).gather(2, action.unsqueeze(2)).squeeze(2);  // [K, B]
   const torch::Tensor per_member = regression_loss(q_sa - target, loss_kind);      // [K]
   per_member.sum().backward();
+  if (hooks.after) {
+    for (int64_t k = 0; k < k_pop; ++k) hooks.after(k);
+  }
   const torch::Tensor q_mean = q_sa.detach().mean(1);
   std::copy_n(per_member.detach().data_ptr<float>(), k_pop, loss);
   std::copy_n(q_mean.data_ptr<float>(), k_pop, mean_q);

@@ -107,17 +107,18 @@ class QNetworkImpl : public torch::nn::Cloneable<QNetworkImpl> {
   // The network work of one DQN gradient step, both implementations (the reference through
   // autograd, the fast one in one call without it): for every member k,
   //   loss[k] = mean over b of l(Q_k(phi[k, b])[action[k, b]] - target[k, b])
-  // and the gradient of sum_k loss[k] added into the parameters' .grad() (zero them first),
+  // and the gradient of sum_k loss[k] added into the parameters' .grad() (zeroed first, by the
+  // caller or its hooks.before),
   // exactly what head(phi).gather(2, action.unsqueeze(2)).squeeze(2) -> td = q_sa - y ->
   // td.square() (or Huber: where(|td| <= delta, 0.5 td^2, delta (|td| - delta / 2))) ->
   // .mean(1) -> .sum().backward() computes (the reference runs just that); mean_q[k]
   // receives mean over b of Q(s, a). phi [K, B, F], action [K, B] int64, target [K, B] float.
-  // member_done(k), if set, may be called once member k's gradient is complete (the fast
-  // implementation: in member order, each right after that member's backward when it can run
-  // member by member, fused_mlp_regress); the reference never calls it.
+  // hooks.before(k) runs before anything is added to member k's gradient, hooks.after(k) once
+  // it is complete: member by member around each member's backward in the fast implementation
+  // where it can (fused_mlp_regress), otherwise every before(k) first and every after(k) last.
   void regress(const torch::Tensor& phi, const torch::Tensor& action, const torch::Tensor& target,
                const RegressionLoss& loss_kind, float* loss, float* mean_q,
-               const MemberDone& member_done = {});
+               const MemberHooks& hooks = {});
   // out[k * B + b] = max over a of Q_k(phi[k, b])[a], no autograd: head(phi).amax(2).
   void max_q(const torch::Tensor& phi, float* out);
 
