@@ -1,8 +1,11 @@
 #include "dqn/replay.h"
 
 #include <immintrin.h>
+#include <sys/mman.h>
 
+#include <cstdint>
 #include <cstring>
+#include <new>
 #include <stdexcept>
 
 #include <torch/torch.h>
@@ -32,6 +35,29 @@ void gather_rows(const float* src, const int64_t* rows, int64_t n, int64_t width
   for (int64_t b = 0; b < n; ++b) std::memcpy(dst + b * width, src + rows[b] * width, nbytes);
 }
 
+// A zero-filled tensor on memory the kernel may back with transparent huge pages: a fresh
+// anonymous mapping aligned to 2 MiB, advised MADV_HUGEPAGE (only advice: where THP is off it is
+// ordinary memory), then written once as torch::zeros would, so every page is in place from the
+// start. The replay rows are read at random (a gather of B rows per member and step): 2 MiB pages
+// spare a TLB miss per row and ~500x fewer page faults while filling. Small tensors: torch::zeros.
+torch::Tensor zeros_huge_pages(c10::IntArrayRef sizes, torch::ScalarType dtype) {
+  constexpr std::size_t kHuge = std::size_t{2} << 20;
+  int64_t numel = 1;
+  for (const int64_t d : sizes) numel *= d;
+  const auto bytes = static_cast<std::size_t>(numel) * c10::elementSize(dtype);
+  if (bytes < 2 * kHuge) return torch::zeros(sizes, dtype);
+  const std::size_t length = (bytes + kHuge - 1) / kHuge * kHuge + kHuge;  // room to align
+  void* base = mmap(nullptr, length, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+  if (base == MAP_FAILED) throw std::bad_alloc();
+  const auto address = reinterpret_cast<std::uintptr_t>(base);
+  auto* aligned = reinterpret_cast<void*>((address + kHuge - 1) / kHuge * kHuge);
+  madvise(aligned, length - (reinterpret_cast<std::uintptr_t>(aligned) - address), MADV_HUGEPAGE);
+  std::memset(aligned, 0, bytes);
+  return torch::from_blob(
+      aligned, sizes, [base, length](void*) { munmap(base, length); },
+      torch::TensorOptions().dtype(dtype));
+}
+
 }  // namespace
 
 ReplayMemory::ReplayMemory(int64_t population, int64_t capacity, int64_t feature_dim,
@@ -43,11 +69,11 @@ ReplayMemory::ReplayMemory(int64_t population, int64_t capacity, int64_t feature
   if (population < 1 || capacity < 1 || feature_dim < 1 || batch_size < 1) {
     throw std::invalid_argument("ReplayMemory: population, capacity, feature_dim, batch > 0");
   }
-  phi_ = torch::zeros({population, capacity, feature_dim});
-  next_phi_ = torch::zeros({population, capacity, feature_dim});
-  action_ = torch::zeros({population, capacity}, torch::kInt64);
-  reward_ = torch::zeros({population, capacity});
-  terminated_ = torch::zeros({population, capacity}, torch::kBool);
+  phi_ = zeros_huge_pages({population, capacity, feature_dim}, torch::kFloat);
+  next_phi_ = zeros_huge_pages({population, capacity, feature_dim}, torch::kFloat);
+  action_ = zeros_huge_pages({population, capacity}, torch::kInt64);
+  reward_ = zeros_huge_pages({population, capacity}, torch::kFloat);
+  terminated_ = zeros_huge_pages({population, capacity}, torch::kBool);
   batch_ = ReplayBatch{torch::zeros({population, batch_size, feature_dim}),
                        torch::zeros({population, batch_size}, torch::kInt64),
                        torch::zeros({population, batch_size}),
