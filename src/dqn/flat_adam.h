@@ -59,8 +59,8 @@ class FlatAdam {
   FlatAdamOptions options_;
   std::optional<Kernel> kernel_;
   bool kernel_chosen_ = false;
-  bool fused_step_ = false;      // this step runs the fused pass (kernel_ and flat buffers)
-  std::vector<uint8_t> done_;    // [K]: members this step has updated
+  bool fused_step_ = false;    // this step runs the fused pass (kernel_ and flat buffers)
+  std::vector<uint8_t> done_;  // [K]: members this step has updated
   bool in_step_ = false;
   torch::Tensor exp_avg_;
   torch::Tensor exp_avg_sq_;

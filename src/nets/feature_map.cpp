@@ -69,8 +69,8 @@ __attribute__((target("avx512f"))) void coupled_arguments_avx512(const float* u,
                                           : static_cast<__mmask16>((1U << (m - col)) - 1);
     __m512 acc = _mm512_setzero_ps();
     for (int64_t i = 0; i < d; ++i) {
-      acc = _mm512_fmadd_ps(_mm512_set1_ps(u[i]), _mm512_maskz_loadu_ps(lanes, c + i * m + col),
-                            acc);
+      acc =
+          _mm512_fmadd_ps(_mm512_set1_ps(u[i]), _mm512_maskz_loadu_ps(lanes, c + i * m + col), acc);
     }
     _mm512_mask_storeu_ps(arg + col, lanes, acc);
   }

@@ -36,7 +36,8 @@ FlatParameters::FlatParameters(torch::nn::Module& module, int64_t population, bo
 
 void FlatParameters::zero_grad(int64_t k) {
   if (k < 0 || k >= grad_.size(0)) {
-    throw std::out_of_range(fmt::format("FlatParameters::zero_grad: member {} of {}", k, grad_.size(0)));
+    throw std::out_of_range(
+        fmt::format("FlatParameters::zero_grad: member {} of {}", k, grad_.size(0)));
   }
   const int64_t p = grad_.size(1);
   std::fill_n(grad_.data_ptr<float>() + k * p, p, 0.0F);

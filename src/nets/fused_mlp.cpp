@@ -474,10 +474,10 @@ void fused_mlp_regress(const torch::Tensor& x_in, const torch::Tensor& action_in
     }
   };
 
-  // Member by member (before(k), forward, loss, backward, gradient, after(k)) while its activations,
-  // weights and gradients are in cache, when every gradient can be added member by member and
-  // the bias sums taken per member; otherwise layer by layer for all members, as autograd's
-  // backward of fused_mlp. The same products and sums either way, so the same bits.
+  // Member by member (before(k), forward, loss, backward, gradient, after(k)) while its
+  // activations, weights and gradients are in cache, when every gradient can be added member by
+  // member and the bias sums taken per member; otherwise layer by layer for all members, as
+  // autograd's backward of fused_mlp. The same products and sums either way, so the same bits.
   bool by_member = true;
   for (std::size_t l = 0; l < layers.size(); ++l) {
     by_member = by_member && (batch == 1 || member_sums(k_pop, batch, layers[l].out));

@@ -396,10 +396,10 @@ std::vector<float> cos_probes() {
       x = std::nextafter(x, 1e30F);
     }
   }
-  for (const float x : {0.0F, -0.0F, 1e-45F, -1e-45F, 1e-38F, 1e30F, -1e30F, 3.4e38F, -3.4e38F,
-                        std::numeric_limits<float>::infinity(),
-                        -std::numeric_limits<float>::infinity(),
-                        std::numeric_limits<float>::quiet_NaN()}) {
+  for (const float x :
+       {0.0F, -0.0F, 1e-45F, -1e-45F, 1e-38F, 1e30F, -1e30F, 3.4e38F, -3.4e38F,
+        std::numeric_limits<float>::infinity(), -std::numeric_limits<float>::infinity(),
+        std::numeric_limits<float>::quiet_NaN()}) {
     v.push_back(x);
   }
   std::mt19937 gen(20261215);
