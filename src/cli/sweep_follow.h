@@ -1,8 +1,8 @@
 // `chdqn sweep status` and `chdqn sweep eta`: follow a sweep from its plan.tsv and the run
 // folders. Neither needs LibTorch, so they are linked into two programs: chdqn-torch (under
-// `chdqn sweep`, next to `plan`) and chdqn-follow, a program without LibTorch that the launcher runs for
-// these two (cli/launcher.cpp). A sweep runner asks for an ETA while its jobs use every core:
-// 0.075 core-seconds a call this way, 1.14 with LibTorch loaded (docs/performance.md).
+// `chdqn sweep`, next to `plan`) and chdqn-follow, a program without LibTorch that the launcher
+// runs for these two (cli/launcher.cpp). A sweep runner asks for an ETA while its jobs use every
+// core: 0.075 core-seconds a call this way, 1.14 with LibTorch loaded (docs/performance.md).
 #pragma once
 
 #include <functional>
