@@ -487,14 +487,15 @@ void fused_mlp_regress(const torch::Tensor& x_in, const torch::Tensor& action_in
   }
   const float* xp = x.data_ptr<float>();
   if (by_member) {
-    std::vector<float*> outputs(layers.size());
+    // One member's hidden activations at a time, reused member after member; its Q into s.q.
     s.acts.resize(static_cast<std::size_t>(batch * hidden_total(layers)));
+    std::vector<float*> outputs(layers.size());
+    int64_t offset = 0;
+    for (std::size_t l = 0; l + 1 < layers.size(); ++l) {
+      outputs[l] = s.acts.data() + offset;
+      offset += batch * layers[l].out;
+    }
     for (int64_t k = 0; k < k_pop; ++k) {
-      int64_t offset = 0;
-      for (std::size_t l = 0; l + 1 < layers.size(); ++l) {
-        outputs[l] = s.acts.data() + offset;
-        offset += batch * layers[l].out;
-      }
       outputs.back() = s.q.data() + k * batch * a_count;
       const float* xk = xp + k * batch * layers[0].in;
       if (hooks.before) hooks.before(k);
