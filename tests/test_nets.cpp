@@ -4,12 +4,14 @@
 #include <dlfcn.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <limits>
 #include <numbers>
 #include <random>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <fmt/format.h>
@@ -685,7 +687,15 @@ TEST_CASE("fast implementation: FeatureMap is the tensor feature map", "[nets][f
   CHECK(same(torch::tensor(c), torch::cos(args)));
   // cos_n (16 at a time where SLEEF's AVX-512 cosf checked out) gives cos()'s bits, on vector
   // bodies and tails alike, in place or not.
-  if (__builtin_cpu_supports("avx512f")) CHECK(kernels::cos_n_vectorized());
+  // Vectorized wherever LibTorch's own cos is SLEEF's AVX-512 one (not under
+  // ATEN_CPU_CAPABILITY=default or avx2, nor with a build that lacks the symbol).
+  const char* capability = std::getenv("ATEN_CPU_CAPABILITY");
+  const bool avx512_dispatch = capability == nullptr || std::string_view(capability).empty() ||
+                               std::string_view(capability) == "avx512";
+  if (__builtin_cpu_supports("avx512f") && avx512_dispatch &&
+      dlsym(RTLD_DEFAULT, "Sleef_cosf16_u10avx512f") != nullptr) {
+    CHECK(kernels::cos_n_vectorized());
+  }
   for (const int64_t n : {int64_t{1}, int64_t{15}, int64_t{16}, int64_t{17}, int64_t{100000}}) {
     CAPTURE(n);
     std::vector<float> v(a, a + n);
@@ -694,6 +704,24 @@ TEST_CASE("fast implementation: FeatureMap is the tensor feature map", "[nets][f
     CHECK(std::memcmp(out.data(), c.data(), n * sizeof(float)) == 0);
     kernels::cos_n(v.data(), v.data(), n);
     CHECK(std::memcmp(v.data(), out.data(), n * sizeof(float)) == 0);
+  }
+  // SLEEF's vector cosf is not lane-independent: one lane out of its fast range (|x| >= 125) or
+  // NaN sends every lane down the slow reduction, which can change the last bit of the others.
+  // cos_n must still give cos()'s bits lane by lane, whatever the vector's other lanes hold.
+  for (const float odd :
+       {125.0F, -125.0F, 200.5F, 1e6F, -3e38F, nan, std::numeric_limits<float>::infinity()}) {
+    for (const int lane : {0, 7, 15, 16, 40}) {
+      CAPTURE(odd, lane);
+      std::vector<float> v(a, a + 48);
+      v[lane] = odd;
+      std::vector<float> out(48);
+      kernels::cos_n(v.data(), out.data(), 48);
+      for (int i = 0; i < 48; ++i) {
+        CAPTURE(i);
+        const float e = kernels::cos(v[i]);
+        CHECK((std::isnan(e) ? std::isnan(out[i]) : std::memcmp(&out[i], &e, sizeof e) == 0));
+      }
+    }
   }
   // The frequency tables are the layers' buffers.
   CHECK(same(torch::tensor(fourier_frequencies(6)), FourierLayer(6)->frequencies));
@@ -1050,6 +1078,37 @@ TEST_CASE("fast implementation: DQN updates through regress / max_q leave the sa
   CHECK(same(ref.policy_flat->data(), pointer.policy_flat->data()));
   CHECK(same(ref.policy_flat->data(), member.policy_flat->data()));
   CHECK(same(ref.adam->exp_avg_sq(), pointer.adam->exp_avg_sq()));
+  CHECK(same(ref.adam->exp_avg(), member.adam->exp_avg()));
+  CHECK(same(ref.adam->exp_avg_sq(), member.adam->exp_avg_sq()));
+}
+
+TEST_CASE(
+    "fast implementation: the layer-major fallback calls every before(k), then every after(k)",
+    "[nets][fast]") {
+  // Two LibTorch threads and 8 x 64 x 64 bias-gradient elements per layer: LibTorch may split
+  // that sum across threads, so regress cannot take it member by member and runs layer by layer
+  // for all members. The hooks must then zero every member's gradient before any is added and
+  // update every member after all are complete - and give the same weights as autograd.
+  const int threads = at::get_num_threads();
+  at::set_num_threads(2);
+  const int64_t population = 8;
+  Learner ref("cheb4", population, NetworkImplementation::kReference);
+  Learner member("cheb4", population, NetworkImplementation::kFast);
+  std::vector<float> loss[2], q[2];
+  for (auto* v : {&loss[0], &loss[1], &q[0], &q[1]}) v->resize(population);
+  std::vector<int64_t> reported, expected;
+  for (int step = 1; step <= 10; ++step) {
+    CAPTURE(step);
+    trainer_update(ref, loss[0], q[0]);
+    regress_update(member, loss[1], q[1], /*by_member=*/true, &reported);
+    for (int64_t k = 0; k < population; ++k) expected.push_back(k + 1);
+    for (int64_t k = 0; k < population; ++k) expected.push_back(-(k + 1));
+    CHECK(loss[0] == loss[1]);
+    CHECK(q[0] == q[1]);
+  }
+  at::set_num_threads(threads);
+  CHECK(reported == expected);
+  CHECK(same(ref.policy_flat->data(), member.policy_flat->data()));
   CHECK(same(ref.adam->exp_avg(), member.adam->exp_avg()));
   CHECK(same(ref.adam->exp_avg_sq(), member.adam->exp_avg_sq()));
 }

@@ -723,6 +723,11 @@ TEST_CASE("FlatAdam: a step taken member by member equals one step of all member
   CHECK(torch::equal(whole.exp_avg_sq(), parts.exp_avg_sq()));
   CHECK_THROWS_AS(parts.update_member(0), std::logic_error);  // outside a step
   CHECK_THROWS_AS(parts.end_step(), std::logic_error);
+  parts.begin_step();
+  CHECK_THROWS_AS(parts.begin_step(), std::logic_error);  // twice
+  parts.cancel_step();  // a gradient pass that threw: the next step may begin
+  CHECK_NOTHROW(parts.begin_step());
+  CHECK_NOTHROW(parts.end_step());
 }
 
 // ---- 7. the checkpoint's field list ----------------------------------------------------------

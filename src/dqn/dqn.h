@@ -299,9 +299,14 @@ void Dqn<Env>::train_step() {
   // cache; the same numbers as one step after all members).
   MemberHooks hooks{.before = [this](int64_t k) { policy_flat_->zero_grad(k); }};
   if (!clip) hooks.after = [this](int64_t k) { adam_->update_member(k); };
-  policy_->regress(batch.phi, batch.action, y,
-                   {.huber = q.loss == LossKind::kHuber, .huber_delta = q.huber_delta},
-                   step_loss_.data(), step_q_.data(), hooks);
+  try {
+    policy_->regress(batch.phi, batch.action, y,
+                     {.huber = q.loss == LossKind::kHuber, .huber_delta = q.huber_delta},
+                     step_loss_.data(), step_q_.data(), hooks);
+  } catch (...) {
+    adam_->cancel_step();  // not left mid-step: the error propagates, the run fails
+    throw;
+  }
   if (clip) {  // clip each member's gradient norm
     torch::NoGradGuard no_grad;
     auto& g = policy_flat_->grad();

@@ -47,6 +47,10 @@ class FlatAdam {
   void begin_step();
   void update_member(int64_t k);
   void end_step();
+  // Leaves a step that cannot finish (the gradient pass threw): the members updated so far keep
+  // their update, the others are left as they are, and the next begin_step() is allowed. The
+  // caller reports the failure; the optimizer's state is no longer one of whole steps.
+  void cancel_step() noexcept { in_step_ = false; }
 
   int64_t steps() const { return step_; }
   torch::Tensor& exp_avg() { return exp_avg_; }        // [K, P]
