@@ -687,12 +687,11 @@ TEST_CASE("fast implementation: FeatureMap is the tensor feature map", "[nets][f
   CHECK(same(torch::tensor(c), torch::cos(args)));
   // cos_n (16 at a time where SLEEF's AVX-512 cosf checked out) gives cos()'s bits, on vector
   // bodies and tails alike, in place or not.
-  // Vectorized wherever LibTorch's own cos is SLEEF's AVX-512 one (not under
-  // ATEN_CPU_CAPABILITY=default or avx2, nor with a build that lacks the symbol).
+  // Vectorized wherever it can be (kernels::cos_n's own conditions): an AVX-512 CPU, cos() being
+  // SLEEF's (not under ATEN_CPU_CAPABILITY=default) and SLEEF's 16-lane cosf in the process.
   const char* capability = std::getenv("ATEN_CPU_CAPABILITY");
-  const bool avx512_dispatch = capability == nullptr || std::string_view(capability).empty() ||
-                               std::string_view(capability) == "avx512";
-  if (__builtin_cpu_supports("avx512f") && avx512_dispatch &&
+  const bool sleef_cos = capability == nullptr || std::string_view(capability) != "default";
+  if (__builtin_cpu_supports("avx512f") && sleef_cos &&
       dlsym(RTLD_DEFAULT, "Sleef_cosf16_u10avx512f") != nullptr) {
     CHECK(kernels::cos_n_vectorized());
   }
@@ -1089,8 +1088,11 @@ TEST_CASE(
   // that sum across threads, so regress cannot take it member by member and runs layer by layer
   // for all members. The hooks must then zero every member's gradient before any is added and
   // update every member after all are complete - and give the same weights as autograd.
-  const int threads = at::get_num_threads();
-  at::set_num_threads(2);
+  struct Threads {  // LibTorch's intra-op threads only (BLAS keeps one), restored on any exit
+    int before = at::get_num_threads();
+    Threads() { at::set_num_threads(2); }
+    ~Threads() { at::set_num_threads(before); }
+  } two_threads;
   const int64_t population = 8;
   Learner ref("cheb4", population, NetworkImplementation::kReference);
   Learner member("cheb4", population, NetworkImplementation::kFast);
@@ -1106,7 +1108,6 @@ TEST_CASE(
     CHECK(loss[0] == loss[1]);
     CHECK(q[0] == q[1]);
   }
-  at::set_num_threads(threads);
   CHECK(reported == expected);
   CHECK(same(ref.policy_flat->data(), member.policy_flat->data()));
   CHECK(same(ref.adam->exp_avg(), member.adam->exp_avg()));
