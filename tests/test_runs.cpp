@@ -7,6 +7,7 @@
 // another build (tests/test_util.h).
 #include <signal.h>
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -821,6 +822,55 @@ TEST_CASE(
   }
   check_same_record(capture(a, 0), capture(b, 0));
   check_same_record(capture(a, 1), capture(b, 1));
+}
+
+TEST_CASE(
+    "save_checkpoint: checkpoint.pt exists at every moment of a save, checkpoint.prev.pt is "
+    "the one before, and no temporaries are left",
+    "[runs][state]") {
+  // A reader (a sweep's status check, a test, a person) polling checkpoint.pt must never find
+  // a run that has checkpointed without one; the rotation used to move checkpoint.pt away
+  // before renaming the new one in (found by tests/slurm_test.sh polling a running task).
+  test::TempDir tmp;
+  const fs::path cur = tmp.path() / "checkpoint.pt";
+  auto record = [](int i) {
+    StateRecord r;
+    r.values()["i"] = i;
+    r.tensors()["w"] = torch::full({256}, static_cast<float>(i));
+    return r;
+  };
+  save_checkpoint(tmp.path(), record(0));
+  std::atomic<bool> stop{false};
+  std::atomic<int64_t> polls{0};
+  std::atomic<int64_t> missing{0};
+  std::thread reader([&] {
+    while (!stop.load()) {
+      if (!fs::exists(cur)) ++missing;
+      ++polls;
+    }
+  });
+  for (int i = 1; i <= 200; ++i) {
+    save_checkpoint(tmp.path(), record(i));
+    if (i % 50 == 0) {
+      CHECK(load_checkpoint(cur).values().at("i") == i);
+      CHECK(load_checkpoint(tmp.path() / "checkpoint.prev.pt").values().at("i") == i - 1);
+    }
+  }
+  stop = true;
+  reader.join();
+  INFO(polls.load() << " polls");
+  CHECK(polls.load() > 1000);
+  CHECK(missing.load() == 0);
+  CHECK(temporaries(tmp.path()).empty());
+
+  // Both names one file (a crash between linking and renaming): the next save still rotates
+  // and leaves no temporary behind.
+  fs::remove(tmp.path() / "checkpoint.prev.pt");
+  fs::create_hard_link(cur, tmp.path() / "checkpoint.prev.pt");
+  save_checkpoint(tmp.path(), record(201));
+  CHECK(load_checkpoint(cur).values().at("i") == 201);
+  CHECK(load_checkpoint(tmp.path() / "checkpoint.prev.pt").values().at("i") == 200);
+  CHECK(temporaries(tmp.path()).empty());
 }
 
 TEST_CASE("a checkpoint with a field missing, or one this run does not have, is refused by name",

@@ -138,14 +138,31 @@ void save_checkpoint(const fs::path& run_dir, const StateRecord& record) {
   bytes.append(kMagic.data(), kMagic.size());
 
   const fs::path cur = run_dir / kCheckpointFile;
+  const fs::path prev = run_dir / kPreviousCheckpointFile;
   const fs::path tmp = run_dir / (std::string(kCheckpointFile) + ".tmp");
+  const fs::path prev_tmp = run_dir / (std::string(kPreviousCheckpointFile) + ".tmp");
   write_file_synced(tmp, bytes);  // removes tmp itself on failure
   try {
-    if (fs::exists(cur)) atomic_rename(cur, run_dir / kPreviousCheckpointFile);
+    if (fs::exists(cur)) {
+      // The latest checkpoint becomes the previous one through a second name (a hard link,
+      // renamed over checkpoint.prev.pt), so checkpoint.pt exists at every moment: a reader, a
+      // crash or a signal between the two steps never finds the run without it. Where the
+      // filesystem has no hard links, it is moved (a moment with checkpoint.prev.pt only).
+      std::error_code ec;
+      fs::remove(prev_tmp, ec);
+      fs::create_hard_link(cur, prev_tmp, ec);
+      if (!ec) {
+        atomic_rename(prev_tmp, prev);
+        fs::remove(prev_tmp, ec);  // left if both names already were one file (rename: no-op)
+      } else {
+        atomic_rename(cur, prev);
+      }
+    }
     atomic_rename(tmp, cur);
   } catch (...) {
     std::error_code ec;
     fs::remove(tmp, ec);
+    fs::remove(prev_tmp, ec);
     throw;
   }
 }

@@ -117,9 +117,10 @@ class StateIO {
 inline constexpr const char* kCheckpointFile = "checkpoint.pt";
 inline constexpr const char* kPreviousCheckpointFile = "checkpoint.prev.pt";
 
-// Writes <run_dir>/checkpoint.pt atomically (a temporary, fsync, then checkpoint.pt ->
-// checkpoint.prev.pt and the temporary -> checkpoint.pt). On failure the temporary is removed,
-// the previous checkpoints are untouched, and std::runtime_error names the file.
+// Writes <run_dir>/checkpoint.pt atomically (a temporary, fsync, then the old checkpoint.pt
+// linked as checkpoint.prev.pt and the temporary renamed over checkpoint.pt), so once a run has
+// a checkpoint.pt it always has one. On failure the temporaries are removed, the previous
+// checkpoints are untouched, and std::runtime_error names the file.
 void save_checkpoint(const std::filesystem::path& run_dir, const StateRecord& record);
 
 // Reads and verifies a checkpoint; throws std::runtime_error "<file>: corrupt checkpoint: ..."
