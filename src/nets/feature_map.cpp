@@ -9,6 +9,7 @@
 
 #include <fmt/format.h>
 
+#include "nets/avx512_lanes.h"
 #include "nets/mlp_kernels.h"
 
 namespace chdqn {
@@ -64,9 +65,8 @@ namespace {
 __attribute__((target("avx512f"))) void coupled_arguments_avx512(const float* u, int64_t d,
                                                                  const float* c, int64_t m,
                                                                  float* arg) {
-  for (int64_t col = 0; col < m; col += 16) {
-    const __mmask16 lanes = m - col >= 16 ? static_cast<__mmask16>(0xFFFF)
-                                          : static_cast<__mmask16>((1U << (m - col)) - 1);
+  for (int64_t col = 0; col < m; col += avx512::kLanes) {
+    const __mmask16 lanes = avx512::tail_lanes(m - col);
     __m512 acc = _mm512_setzero_ps();
     for (int64_t i = 0; i < d; ++i) {
       acc =

@@ -15,6 +15,7 @@
 #include <tuple>
 #include <vector>
 
+#include "nets/avx512_lanes.h"
 #include "nets/sgemm_haswell.h"
 
 namespace chdqn::kernels {
@@ -370,14 +371,13 @@ constexpr float kVectorCosRange = 125.0F;
 __attribute__((target("avx512f"))) void cos16_loop(Cos16Fn fn, CosFn scalar, const float* x,
                                                    float* out, int64_t n) {
   const __m512 range = _mm512_set1_ps(kVectorCosRange);
-  for (int64_t i = 0; i < n; i += 16) {
-    const __mmask16 lanes =
-        n - i >= 16 ? static_cast<__mmask16>(0xFFFF) : static_cast<__mmask16>((1U << (n - i)) - 1);
+  for (int64_t i = 0; i < n; i += avx512::kLanes) {
+    const __mmask16 lanes = avx512::tail_lanes(n - i);
     const __m512 v = _mm512_maskz_loadu_ps(lanes, x + i);  // unused lanes: 0, in range
     if (_mm512_cmp_ps_mask(_mm512_abs_ps(v), range, _CMP_LT_OQ) == 0xFFFF) {  // NaN: false
       _mm512_mask_storeu_ps(out + i, lanes, fn(v));
     } else {
-      for (int64_t j = i; j < std::min<int64_t>(n, i + 16); ++j) out[j] = scalar(x[j]);
+      for (int64_t j = i; j < std::min<int64_t>(n, i + avx512::kLanes); ++j) out[j] = scalar(x[j]);
     }
   }
 }

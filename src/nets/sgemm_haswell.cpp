@@ -1,5 +1,6 @@
 #include "nets/sgemm_haswell.h"
 
+#include "nets/avx512_lanes.h"
 #include "nets/mlp_kernels.h"
 
 #include <immintrin.h>
@@ -16,7 +17,8 @@ constexpr int64_t kP = 320;
 constexpr int64_t kQ = 320;
 constexpr int64_t kUnrollM = 8;
 constexpr int64_t kUnrollN = 4;
-constexpr int64_t kLanes = 16;
+using avx512::kLanes;
+using avx512::tail_lanes;
 
 // level3.c's blocking of a dimension of `size` by `block` (P for M, Q for K).
 int64_t next_block(int64_t size, int64_t block) {
@@ -349,11 +351,6 @@ void run_tile_single(const int64_t* rows, const float* a, int64_t a_row, int64_t
   tile_single<R, 4>(t.a, a_col, b, ldb, length, lanes, t.c, t.y, f);
 }
 
-__mmask16 lane_mask(int64_t n) {
-  if (n <= 0) return 0;
-  return n >= kLanes ? static_cast<__mmask16>(0xFFFF) : static_cast<__mmask16>((1U << n) - 1);
-}
-
 Sum sum_of(__mmask16 split, __mmask16 lanes) {
   if (split == 0) return Sum::kSingle;
   return split == lanes ? Sum::kSplit : Sum::kMixed;
@@ -404,9 +401,9 @@ void narrow_gemm(const Plan& plan, int64_t depth, const float* at, int64_t ld_at
   for (int64_t p0 = 0; p0 < depth;) {
     const int64_t length = next_block(depth - p0, kQ);
     for (int64_t i0 = 0; i0 < rows; i0 += 4 * kLanes) {
-      const __mmask16 lanes[4] = {lane_mask(rows - i0), lane_mask(rows - i0 - kLanes),
-                                  lane_mask(rows - i0 - 2 * kLanes),
-                                  lane_mask(rows - i0 - 3 * kLanes)};
+      const __mmask16 lanes[4] = {tail_lanes(rows - i0), tail_lanes(rows - i0 - kLanes),
+                                  tail_lanes(rows - i0 - 2 * kLanes),
+                                  tail_lanes(rows - i0 - 3 * kLanes)};
       for (int64_t j0 = 0; j0 < cols; j0 += 4) {
         const float* atp = at + p0 * ld_at + i0;
         const float* bp = b + p0 * ldb + j0;
@@ -472,9 +469,9 @@ void gemm(const Plan& plan, int64_t depth, const float* a, int64_t a_row, int64_
         const int64_t v0 = j0 / kLanes;
         if (cols - j0 > 3 * kLanes && masks[v0] == 0 && masks[v0 + 1] == 0 && masks[v0 + 2] == 0 &&
             masks[v0 + 3] == 0) {  // 64 columns in one chain each
-          const __mmask16 lanes[4] = {lane_mask(cols - j0), lane_mask(cols - j0 - kLanes),
-                                      lane_mask(cols - j0 - 2 * kLanes),
-                                      lane_mask(cols - j0 - 3 * kLanes)};
+          const __mmask16 lanes[4] = {tail_lanes(cols - j0), tail_lanes(cols - j0 - kLanes),
+                                      tail_lanes(cols - j0 - 2 * kLanes),
+                                      tail_lanes(cols - j0 - 3 * kLanes)};
           Finish f = finish;
           if (bias != nullptr) f.init = bias + j0;
           const float* ap = a + p0 * a_col;
@@ -504,7 +501,7 @@ void gemm(const Plan& plan, int64_t depth, const float* a, int64_t a_row, int64_
           continue;
         }
         const bool two = cols - j0 > kLanes;
-        const __mmask16 lanes[2] = {lane_mask(cols - j0), lane_mask(cols - j0 - kLanes)};
+        const __mmask16 lanes[2] = {tail_lanes(cols - j0), tail_lanes(cols - j0 - kLanes)};
         const __mmask16 split[2] = {masks[v0], two ? masks[v0 + 1] : __mmask16{0}};
         const Sum s0 = sum_of(split[0], lanes[0]);
         const Sum s1 = two ? sum_of(split[1], lanes[1]) : Sum::kSingle;
