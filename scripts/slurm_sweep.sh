@@ -167,12 +167,35 @@ if [ "$wait_for_it" = 0 ]; then
 fi
 
 # Follow: squeue lists the tasks that have not ended (finished ones may linger for MinJobAge
-# seconds in COMPLETED/FAILED states, which are not counted as active).
+# seconds in COMPLETED/FAILED states, which are not counted as active; after that squeue -j
+# answers "Invalid job id specified": ended too). Any other squeue failure (a busy or
+# restarting slurmctld: timeouts, refused connections) is not taken for "nothing left": the
+# loop asks again, and gives up only after squeue_patience seconds of failures in a row.
 ids=$(IFS=,; echo "${jobids[*]}")
 start=$(date +%s)
 last=""; last_print=0
+squeue_patience=${CHDQN_SQUEUE_PATIENCE:-600}
+squeue_err="$sub/squeue.err"
+failing_since=""
 while :; do
-  states=$(squeue -h -j "$ids" -o '%T' 2>/dev/null)
+  if ! states=$(squeue -h -j "$ids" -o '%T' 2>"$squeue_err"); then
+    if grep -q "Invalid job id" "$squeue_err"; then
+      states=""  # every task ended and was purged
+    else
+      now=$(date +%s)
+      if [ -z "$failing_since" ]; then
+        failing_since=$now
+        echo "[$(date +%H:%M:%S)] squeue failed ($(tr '\n' ' ' < "$squeue_err")); asking again" >&2
+      fi
+      if [ $((now - failing_since)) -ge "$squeue_patience" ]; then
+        echo "slurm_sweep.sh: squeue has failed for ${squeue_patience} s ($(tr '\n' ' ' < "$squeue_err")); the tasks may still be running: squeue -j $ids, and '$chdqn sweep status $plan' for the runs" >&2
+        exit 1
+      fi
+      sleep 3
+      continue
+    fi
+  fi
+  failing_since=""
   running=$(printf '%s\n' "$states" | grep -c -E '^(RUNNING|COMPLETING|CONFIGURING)$')
   pending=$(printf '%s\n' "$states" | grep -c -E '^(PENDING|REQUEUED|REQUEUE_HOLD|SUSPENDED|RESIZING|PREEMPTED)$')
   finished=$(ls "$sub/status/"*.rc 2>/dev/null | wc -l)

@@ -5,6 +5,8 @@
 #      and each curve.csv is identical to the local backend's;
 #   2. preemption: a running task gets SIGTERM (scancel -b --signal=TERM), checkpoints, ends;
 #      resubmitting resumes it and it finishes with the curve of an uninterrupted run;
+#   1b. a failing squeue is asked again (the follow ends only when the tasks have), and one that
+#      never answers ends the follow with exit 1 after CHDQN_SQUEUE_PATIENCE seconds;
 #   3. a sweep larger than the cluster's MaxArraySize (5 here; Slurm's default is 1001) is
 #      split into arrays the cluster accepts, followed and reported as one sweep.
 # Needs root (munged runs as user munge, /run/munge); exits 77 (ctest: skipped) otherwise.
@@ -123,6 +125,36 @@ grep -q "all 2 task(s) completed" "$work/slurm_sweep.log" || fail "slurm sweep d
 same_curves "$work/local/tiny" "$work/slurm/tiny"
 echo "slurm: tiny sweep ok"
 
+# 1b. A failing squeue (a busy slurmctld) is asked again, not taken for "every task ended":
+# a shim on PATH fails its first 3 calls the way squeue does on a timeout.
+shim="$work/shim"
+mkdir -p "$shim"
+cat > "$shim/squeue" <<SHIM
+#!/usr/bin/env bash
+n=\$(( \$(cat "$shim/calls" 2>/dev/null || echo 0) + 1 )); echo "\$n" > "$shim/calls"
+if [ -e "$shim/always" ] || [ "\$n" -le 3 ]; then
+  echo "squeue: error: slurm_load_jobs error: Socket timed out on send/recv operation" >&2; exit 1
+fi
+exec $(command -v squeue) "\$@"
+SHIM
+chmod +x "$shim/squeue"
+PATH="$shim:$PATH" experiments/run_sweep.sh tests/data/sweeps/tiny.yaml --out "$work/flaky" --backend slurm \
+  --time 00:10:00 --no-report > "$work/flaky.log" 2>&1 || fail "slurm tiny sweep with a failing squeue"
+grep -q "squeue failed (squeue: error: slurm_load_jobs error: Socket timed out" "$work/flaky.log" \
+  || fail "the squeue failure was not reported"
+grep -q "all 2 task(s) completed" "$work/flaky.log" || fail "a failing squeue ended the follow early"
+[ "$(cat "$shim/calls")" -gt 3 ] || fail "the shim was not used"
+same_curves "$work/local/tiny" "$work/flaky/tiny"
+# ... and one that never answers: exit 1 after CHDQN_SQUEUE_PATIENCE seconds, naming squeue.
+touch "$shim/always"
+PATH="$shim:$PATH" CHDQN_SQUEUE_PATIENCE=4 experiments/run_sweep.sh tests/data/sweeps/tiny.yaml \
+  --out "$work/down" --backend slurm --time 00:10:00 --no-report > "$work/down.log" 2>&1
+rc=$?
+[ "$rc" = 1 ] || fail "squeue never answering: exit $rc, not 1"
+grep -q "squeue has failed for 4 s" "$work/down.log" || fail "squeue never answering: no message"
+for _ in $(seq 300); do [ -z "$(squeue -h 2>/dev/null)" ] && break; sleep 0.2; done
+echo "slurm: a failing squeue ok"
+
 # 2. preemption.
 experiments/run_sweep.sh tests/data/sweeps/preempt.yaml --out "$work/plocal" --no-report > "$work/plocal.log" 2>&1 \
   || fail "local preempt sweep"
@@ -133,14 +165,13 @@ job=$(cat "$work/pslurm/preempt/slurm/last_job")
 for _ in $(seq 600); do [ -f "$run/checkpoint.pt" ] && break; sleep 0.1; done
 [ -f "$run/checkpoint.pt" ] || fail "the task never checkpointed"
 scancel -b --signal=TERM "$job" || fail "scancel"
-for _ in $(seq 300); do
-  squeue -h -j "$job" -o '%T' 2>/dev/null | grep -q -E 'RUNNING|PENDING|COMPLETING|CONFIGURING' || break
-  sleep 0.2
-done
+# The job script's last line, written once chdqn has exited (not squeue, which can fail or lag).
+plog="$work/pslurm/preempt/slurm/logs/${job}_0.out"
+for _ in $(seq 300); do grep -q "chdqn exited" "$plog" 2>/dev/null && break; sleep 0.2; done
 grep -q '"status": "interrupted"' "$run/summary.json" || fail "the task did not stop as interrupted"
 [ -f "$run/checkpoint.pt" ] || fail "no checkpoint after SIGTERM"
-grep -q "SIGTERM: checkpointing" "$work/pslurm/preempt/slurm/logs/${job}_0.out" || fail "the job script did not see SIGTERM"
-grep -q "chdqn exited 3" "$work/pslurm/preempt/slurm/logs/${job}_0.out" || fail "chdqn did not exit 3"
+grep -q "SIGTERM: checkpointing" "$plog" || fail "the job script did not see SIGTERM"
+grep -q "chdqn exited 3" "$plog" || fail "chdqn did not exit 3"
 echo "slurm: task interrupted at $(tail -n 1 "$run/curve.csv" | cut -d, -f1-2) (episode, step)"
 experiments/run_sweep.sh tests/data/sweeps/preempt.yaml --out "$work/pslurm" --backend slurm --no-report \
   > "$work/presume.log" 2>&1 || fail "resubmission"
