@@ -14,7 +14,7 @@ set -uo pipefail
 cd "$(dirname "$0")/.."
 repo=$(pwd)
 out=$(mktemp -d /tmp/chdqn-runner-test.XXXXXX)
-trap 'pkill -TERM -f "$out" 2>/dev/null; sleep 1; rm -rf "$out"' EXIT
+trap 'pkill -TERM -f "$out" 2>/dev/null; sleep 1; rm -rf "$out" "$repo/tests/rel2"' EXIT
 fail() { echo "FAIL: $*"; exit 1; }
 runner=experiments/run_sweep.sh
 tiny=tests/data/sweeps/tiny.yaml

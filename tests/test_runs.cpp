@@ -36,8 +36,9 @@ namespace {
 const std::string kConfig = fs::path(CHDQN_SOURCE_DIR) / "experiments/configs/cartpole.yaml";
 const fs::path kRun = "cartpole/mlp/seed0";
 
-// `chdqn train` on CartPole with the MLP: 6,000 env steps (~170 episodes, 3 s of one core), a
-// checkpoint every 10 episodes, a 2-episode evaluation every 25. `sets` replace or add keys.
+// `chdqn train` on CartPole with the MLP: 6,000 env steps (~170 episodes, about 0.9 s of one core
+// on the project VM), a checkpoint every 10 episodes, a 2-episode evaluation every 25. `sets`
+// replace or add keys.
 std::vector<std::string> train_args(const std::string& out,
                                     const std::map<std::string, std::string>& sets = {},
                                     const std::vector<std::string>& flags = {}) {
@@ -455,18 +456,20 @@ TEST_CASE(
     "SIGTERM at any moment of startup exits 3, never 143; before the first write, nothing "
     "is written",
     "[runs][cli][signal]") {
-  // -1: as soon as the handler is installed (SigCgt); else that many ms after the exec.
+  // -1: pending before the exec, so it arrives the instant the handler is installed (a signal
+  // timed from outside cannot promise that: the first write follows the handler by ~16 ms);
+  // else sent that many ms after the exec.
   const int delay_ms = GENERATE(-1, 50, 150, 300, 500);
   CAPTURE(delay_ms);
   test::TempDir tmp;
-  const pid_t pid = test::spawn_cli(train_args(tmp / "out"), tmp / "log.txt");
+  // A budget no machine finishes in 500 ms (the signal ends the run long before).
+  const pid_t pid = test::spawn_cli(train_args(tmp / "out", {{"budget.steps", "1000000"}}),
+                                    tmp / "log.txt", {.sigterm_pending = delay_ms < 0});
   const auto start = std::chrono::steady_clock::now();
-  if (delay_ms < 0) {
-    REQUIRE(test::wait_for([&] { return test::catches_signal(pid, SIGTERM); }));
-  } else {
+  if (delay_ms >= 0) {
     std::this_thread::sleep_until(start + std::chrono::milliseconds(delay_ms));
+    ::kill(pid, SIGTERM);
   }
-  ::kill(pid, SIGTERM);
   const int code = test::wait_child(pid);
   const std::string log = test::slurp(tmp / "log.txt");
   INFO(log);

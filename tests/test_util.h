@@ -74,17 +74,21 @@ inline int run_cli(const std::string& args, std::string* output = nullptr) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
-// Limits for a child process (setrlimit before exec); -1: inherited.
-struct SpawnLimits {
+// How a child process starts: limits (setrlimit before exec; -1: inherited) and signals.
+struct SpawnOptions {
   int64_t file_size = -1;      // RLIMIT_FSIZE in bytes: a longer write fails with EFBIG
   int64_t address_space = -1;  // RLIMIT_AS in bytes: a safety net for tests of huge sizes
+  // SIGTERM raised in the child before the exec and kept blocked across it: pending from the
+  // binary's first instruction, it arrives the moment the binary unblocks it (deterministic,
+  // unlike a signal timed from outside).
+  bool sigterm_pending = false;
 };
 
 // Starts `chdqn args...` as a child process with output to `log`; returns its pid once the
 // child has exec'd the binary (so the caller's clock and signals meet the binary, not the
 // forked copy of the test).
 inline pid_t spawn_cli(const std::vector<std::string>& args, const std::string& log,
-                       const SpawnLimits& limits = {}) {
+                       const SpawnOptions& limits = {}) {
   std::vector<char*> argv;  // built before fork: the child only makes system calls
   argv.push_back(const_cast<char*>(kBinary.c_str()));
   for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
@@ -116,7 +120,14 @@ inline pid_t spawn_cli(const std::vector<std::string>& args, const std::string& 
                      static_cast<rlim_t>(limits.address_space)};
       ::setrlimit(RLIMIT_AS, &r);
     }
-    ::sigprocmask(SIG_SETMASK, &old, nullptr);  // the binary starts with the caller's mask
+    if (limits.sigterm_pending) {
+      sigset_t mask = old;
+      sigaddset(&mask, SIGTERM);
+      ::sigprocmask(SIG_SETMASK, &mask, nullptr);
+      ::raise(SIGTERM);  // blocked: stays pending across the exec
+    } else {
+      ::sigprocmask(SIG_SETMASK, &old, nullptr);  // the binary starts with the caller's mask
+    }
     ::execv(kBinary.c_str(), argv.data());
     ::_exit(127);
   }
@@ -151,24 +162,12 @@ inline bool wait_for(const std::function<bool()>& done, double seconds = 60) {
 // Runs `chdqn args...` to the end; returns the exit code (128 + signal if killed) and the
 // output (stdout + stderr).
 inline int run_cli(const std::vector<std::string>& args, std::string* output,
-                   const SpawnLimits& limits = {}) {
+                   const SpawnOptions& limits = {}) {
   TempDir tmp;
   const std::string log = tmp / "out.txt";
   const int code = wait_child(spawn_cli(args, log, limits));
   if (output != nullptr) *output = slurp(log);
   return code;
-}
-
-// Whether process `pid` has a handler installed for `sig` (SigCgt in /proc/<pid>/status).
-inline bool catches_signal(pid_t pid, int sig) {
-  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.rfind("SigCgt:", 0) == 0) {
-      return ((std::stoull(line.substr(7), nullptr, 16) >> (sig - 1)) & 1U) != 0;
-    }
-  }
-  return false;
 }
 
 // Every file under `dir` (relative path -> content), to show that a command touched nothing.
