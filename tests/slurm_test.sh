@@ -51,13 +51,20 @@ host=$(hostname -s)
 node=$(slurmd -C | head -n 1)
 mkdir -p "$work/state" "$work/spool"
 export SLURM_CONF="$work/slurm.conf"
+# Two free ports (not fixed ones: another Slurm on this host, or a test left running, has them).
+read -r ctld_port d_port < <(/usr/bin/python3 -c '
+import socket
+s = [socket.socket() for _ in range(2)]
+for x in s: x.bind(("127.0.0.1", 0))
+print(*(x.getsockname()[1] for x in s))')
+[ -n "$d_port" ] || fail "no free ports"
 cat > "$SLURM_CONF" <<CONF
 ClusterName=chdqnci
 SlurmctldHost=$host
 SlurmUser=root
 SlurmdUser=root
-SlurmctldPort=16817
-SlurmdPort=16818
+SlurmctldPort=$ctld_port
+SlurmdPort=$d_port
 AuthType=auth/munge
 AuthInfo=socket=$work/munge/munge.socket
 CredType=cred/munge
