@@ -103,18 +103,29 @@ void check_no_backtrace(const std::string& output) {
 }
 
 // A run of train_args() stopped by SIGTERM once it has two checkpoints (checkpoint.pt and
-// checkpoint.prev.pt); returns its run folder.
+// checkpoint.prev.pt); returns its run folder. The signal must land mid-run: a run that ended
+// first (this thread descheduled for the ~0.3 s from that checkpoint to the run's end) is
+// started again, up to 3 times.
 fs::path interrupted_run(const test::TempDir& tmp, const std::string& name,
                          const std::map<std::string, std::string>& sets = {}) {
   const fs::path run = tmp.path() / name / kRun;
-  const pid_t pid = test::spawn_cli(train_args(tmp / name, sets), tmp / (name + ".log"));
-  REQUIRE(test::wait_for([&] { return fs::exists(run / "checkpoint.prev.pt"); }));
-  ::kill(pid, SIGTERM);
-  const int code = test::wait_child(pid);
-  INFO(test::slurp(tmp / (name + ".log")));
-  REQUIRE(code == 3);
-  REQUIRE(fs::exists(run / "checkpoint.pt"));
-  REQUIRE(fs::exists(run / "checkpoint.prev.pt"));
+  for (int attempt = 0; attempt < 3; ++attempt) {
+    fs::remove_all(tmp.path() / name);
+    const pid_t pid = test::spawn_cli(train_args(tmp / name, sets), tmp / (name + ".log"));
+    REQUIRE(test::wait_for([&] { return fs::exists(run / "checkpoint.prev.pt"); }));
+    ::kill(pid, SIGTERM);
+    const int code = test::wait_child(pid);
+    INFO(test::slurp(tmp / (name + ".log")));
+    if (code == 0) {
+      WARN("the run ended before SIGTERM reached it; starting it again");
+      continue;
+    }
+    REQUIRE(code == 3);
+    REQUIRE(fs::exists(run / "checkpoint.pt"));
+    REQUIRE(fs::exists(run / "checkpoint.prev.pt"));
+    return run;
+  }
+  FAIL("3 runs ended before SIGTERM reached them");
   return run;
 }
 
