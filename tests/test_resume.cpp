@@ -78,7 +78,18 @@ TEST_CASE("SIGKILL after a checkpoint: --resume cuts the extra rows and gives th
   const fs::path run = tmp.path() / "kill" / kRun;
   const pid_t pid = test::spawn_cli(train_args(tmp / "kill"), tmp / "log1.txt");
   REQUIRE(test::wait_for([&] { return fs::exists(run / "checkpoint.prev.pt"); }));
-  REQUIRE(test::wait_for([&] { return test::count_lines(run / "curve.csv") % 10 == 5; }));
+  // Killed a few episodes past a checkpoint (header + 10k + 3..8 lines), so curve.csv has rows
+  // the checkpoint does not: the child is paused (SIGSTOP) while its file is looked at, so the
+  // look and the kill see the same moment however fast it runs.
+  REQUIRE(test::wait_for([&] {
+    ::kill(pid, SIGSTOP);
+    int stopped = 0;
+    ::waitpid(pid, &stopped, WUNTRACED);
+    const int past = (test::count_lines(run / "curve.csv") - 1) % 10;
+    if (past >= 2 && past <= 7) return true;
+    ::kill(pid, SIGCONT);
+    return false;
+  }));
   ::kill(pid, SIGKILL);
   CHECK(test::wait_child(pid) == 128 + SIGKILL);
   CHECK_FALSE(fs::exists(run / "summary.json"));
