@@ -182,13 +182,13 @@ while :; do
     if grep -q "Invalid job id" "$squeue_err"; then
       states=""  # every task ended and was purged
     else
-      now=$(date +%s)
+      now=$(date +%s) err=$(tr '\n' ' ' < "$squeue_err")
       if [ -z "$failing_since" ]; then
         failing_since=$now
-        echo "[$(date +%H:%M:%S)] squeue failed ($(tr '\n' ' ' < "$squeue_err")); asking again" >&2
+        echo "[$(date +%H:%M:%S)] squeue failed ($err); asking again" >&2
       fi
       if [ $((now - failing_since)) -ge "$squeue_patience" ]; then
-        echo "slurm_sweep.sh: squeue has failed for ${squeue_patience} s ($(tr '\n' ' ' < "$squeue_err")); the tasks may still be running: squeue -j $ids, and '$chdqn sweep status $plan' for the runs" >&2
+        echo "slurm_sweep.sh: squeue has failed for ${squeue_patience} s ($err); the tasks may still be running: squeue -j $ids, and '$chdqn sweep status $plan' for the runs" >&2
         exit 1
       fi
       sleep 3

@@ -3,10 +3,10 @@
 # without systemd and stopped by PID at the end:
 #   1. a tiny sweep (CartPole, 2 models x 2 seeds) through --backend slurm: every run completes
 #      and each curve.csv is identical to the local backend's;
-#   2. preemption: a running task gets SIGTERM (scancel -b --signal=TERM), checkpoints, ends;
-#      resubmitting resumes it and it finishes with the curve of an uninterrupted run;
 #   1b. a failing squeue is asked again (the follow ends only when the tasks have), and one that
 #      never answers ends the follow with exit 1 after CHDQN_SQUEUE_PATIENCE seconds;
+#   2. preemption: a running task gets SIGTERM (scancel -b --signal=TERM), checkpoints, ends;
+#      resubmitting resumes it and it finishes with the curve of an uninterrupted run;
 #   3. a sweep larger than the cluster's MaxArraySize (5 here; Slurm's default is 1001) is
 #      split into arrays the cluster accepts, followed and reported as one sweep.
 # Needs root (munged runs as user munge, /run/munge); exits 77 (ctest: skipped) otherwise.

@@ -82,9 +82,7 @@ TEST_CASE("SIGKILL after a checkpoint: --resume cuts the extra rows and gives th
   // the checkpoint does not: the child is paused (SIGSTOP) while its file is looked at, so the
   // look and the kill see the same moment however fast it runs.
   REQUIRE(test::wait_for([&] {
-    ::kill(pid, SIGSTOP);
-    int stopped = 0;
-    ::waitpid(pid, &stopped, WUNTRACED);
+    test::pause_child(pid);
     const int past = (test::count_lines(run / "curve.csv") - 1) % 10;
     if (past >= 2 && past <= 7) return true;
     ::kill(pid, SIGCONT);

@@ -172,10 +172,7 @@ TEST_CASE(
     holder = pid.empty() ? 0 : static_cast<pid_t>(std::strtol(pid.c_str(), nullptr, 10));
     return holder == a || holder == b;
   }));
-  ::kill(holder, SIGSTOP);
-  int stopped = 0;
-  ::waitpid(holder, &stopped, WUNTRACED);
-  REQUIRE(WIFSTOPPED(stopped));
+  REQUIRE(test::pause_child(holder));
   const pid_t other = holder == a ? b : a;
   const int code_other = test::wait_child(other);
   ::kill(holder, SIGCONT);
@@ -212,10 +209,7 @@ TEST_CASE(
   REQUIRE(test::wait_for([&] { return fs::exists(run / "checkpoint.pt"); }));
   // Paused (SIGSTOP) right after its first checkpoint, the holder keeps its lock however long
   // the second writer takes to start on a loaded machine, and cannot finish first.
-  ::kill(holder, SIGSTOP);
-  int stopped = 0;
-  ::waitpid(holder, &stopped, WUNTRACED);
-  REQUIRE(WIFSTOPPED(stopped));
+  REQUIRE(test::pause_child(holder));
   std::string out;
   CHECK(test::run_cli(args, &out) == 2);  // while the holder lives
   CHECK_THAT(out, Contains(run.string()) && Contains("pid " + std::to_string(holder)));
@@ -476,9 +470,8 @@ TEST_CASE(
   // A budget no machine finishes in 500 ms (the signal ends the run long before).
   const pid_t pid = test::spawn_cli(train_args(tmp / "out", {{"budget.steps", "1000000"}}),
                                     tmp / "log.txt", {.sigterm_pending = delay_ms < 0});
-  const auto start = std::chrono::steady_clock::now();
   if (delay_ms >= 0) {
-    std::this_thread::sleep_until(start + std::chrono::milliseconds(delay_ms));
+    std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
     ::kill(pid, SIGTERM);
   }
   const int code = test::wait_child(pid);

@@ -88,7 +88,7 @@ struct SpawnOptions {
 // child has exec'd the binary (so the caller's clock and signals meet the binary, not the
 // forked copy of the test).
 inline pid_t spawn_cli(const std::vector<std::string>& args, const std::string& log,
-                       const SpawnOptions& limits = {}) {
+                       const SpawnOptions& options = {}) {
   std::vector<char*> argv;  // built before fork: the child only makes system calls
   argv.push_back(const_cast<char*>(kBinary.c_str()));
   for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
@@ -110,17 +110,18 @@ inline pid_t spawn_cli(const std::vector<std::string>& args, const std::string& 
     const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     ::dup2(fd, 1);
     ::dup2(fd, 2);
-    if (limits.file_size >= 0) {
-      const rlimit r{static_cast<rlim_t>(limits.file_size), static_cast<rlim_t>(limits.file_size)};
+    if (options.file_size >= 0) {
+      const rlimit r{static_cast<rlim_t>(options.file_size),
+                     static_cast<rlim_t>(options.file_size)};
       ::setrlimit(RLIMIT_FSIZE, &r);
       ::signal(SIGXFSZ, SIG_IGN);  // a write past the limit fails instead of killing the child
     }
-    if (limits.address_space >= 0) {
-      const rlimit r{static_cast<rlim_t>(limits.address_space),
-                     static_cast<rlim_t>(limits.address_space)};
+    if (options.address_space >= 0) {
+      const rlimit r{static_cast<rlim_t>(options.address_space),
+                     static_cast<rlim_t>(options.address_space)};
       ::setrlimit(RLIMIT_AS, &r);
     }
-    if (limits.sigterm_pending) {
+    if (options.sigterm_pending) {
       sigset_t mask = old;
       sigaddset(&mask, SIGTERM);
       ::sigprocmask(SIG_SETMASK, &mask, nullptr);
@@ -138,6 +139,15 @@ inline pid_t spawn_cli(const std::vector<std::string>& args, const std::string& 
   }  // EOF: the child has exec'd (or exited)
   ::close(exec_pipe[0]);
   return pid;
+}
+
+// Pauses a child (SIGSTOP) and waits until it has stopped; returns whether it did (false: it
+// had already exited).
+inline bool pause_child(pid_t pid) {
+  ::kill(pid, SIGSTOP);
+  int status = 0;
+  ::waitpid(pid, &status, WUNTRACED);
+  return WIFSTOPPED(status);
 }
 
 // Waits for a child; returns its exit code, or 128 + signal if it was killed.
@@ -162,10 +172,10 @@ inline bool wait_for(const std::function<bool()>& done, double seconds = 60) {
 // Runs `chdqn args...` to the end; returns the exit code (128 + signal if killed) and the
 // output (stdout + stderr).
 inline int run_cli(const std::vector<std::string>& args, std::string* output,
-                   const SpawnOptions& limits = {}) {
+                   const SpawnOptions& options = {}) {
   TempDir tmp;
   const std::string log = tmp / "out.txt";
-  const int code = wait_child(spawn_cli(args, log, limits));
+  const int code = wait_child(spawn_cli(args, log, options));
   if (output != nullptr) *output = slurp(log);
   return code;
 }
