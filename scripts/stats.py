@@ -32,6 +32,9 @@ that higher is better (report.py negates "episodes to solve" before it gets here
   10, 60%), n = 30 seven per side (the middle 16 of 30, 53%). `iqm_trimmed(n)` says how many.
 * `power_table`: the P(X > Y) the exact test detects with 80% power, and how often identical
   distributions come out equivalent, by simulation (normal shift model).
+* `spread_comparison`: a secondary, not pre-registered look at spread that decides no verdict:
+  Brown-Forsythe (scipy.stats.levene, center="median"), Fisher's exact test on the runs at a
+  bound of the score (a floor such as MountainCar's -200), SD(X) / SD(Y) with a bootstrap CI.
 * `verdict`: the only place numbers become verdict words (the rule is in its docstring;
   `verdict_rule(margin, claims)` gives its text at a margin, VERDICT_RULE at the default).
 
@@ -674,6 +677,49 @@ def judge_family(comparisons, claims, size_holds=None, alpha=ALPHA):
         c["verdict"] = verdict(claims[i], c["p_x_gt_y"], c["p_holm"], c["tost_holm"],
                                None if size_holds is None else size_holds[i], alpha)
         out[i] = c
+    return out
+
+
+# ------------------------------------------------------------- secondary: spread (no verdict)
+def spread_comparison(x, y, bound=None):
+    """Whether X and Y vary differently across runs, in a way that sees runs piled up at a
+    bound of the score. A secondary analysis, not pre-registered: it decides no verdict and is
+    in no Holm family (the pre-registered spread claims, `less_std`, are tested by P(a run of
+    X lies closer to X's median than a run of Y to Y's), which reads a model whose runs sit
+    at one value, such as a floor, as consistent).
+
+    * Brown-Forsythe: scipy.stats.levene(x, y, center="median"), the one-way ANOVA of the
+      absolute deviations |x - median x|, |y - median y|; two-sided p. Runs at their model's
+      median count as deviation 0, but the others' deviations enter by size, not by rank.
+    * At the bound: how many runs of each model score exactly `bound` (a score the runs
+      cannot pass, e.g. MountainCar's -200: every evaluation episode timed out), and Fisher's
+      exact test (scipy.stats.fisher_exact, two-sided) on the 2 x 2 table
+      [[k_x, n_x - k_x], [k_y, n_y - k_y]]. bound=None: not applicable (None entries).
+    * SD(X) / SD(Y) (sample standard deviations) with its 95% bootstrap CI
+      (`std_ratio_ci`; descriptive).
+
+    NaN scores are dropped. With fewer than 2 runs on a side, or no spread in either sample
+    (every deviation 0), the Brown-Forsythe p is NaN."""
+    x, y = _sample(x), _sample(y)
+    x, y = x[~np.isnan(x)], y[~np.isnan(y)]
+    out = {"n": [int(x.size), int(y.size)],
+           "sd": [float(np.std(x, ddof=1)) if x.size > 1 else math.nan,
+                  float(np.std(y, ddof=1)) if y.size > 1 else math.nan],
+           "sd_ratio_ci": list(std_ratio_ci(x, y)), "bf_stat": math.nan, "bf_p": math.nan,
+           "bound": None if bound is None else float(bound), "at_bound": None,
+           "fisher_p": None}
+    out["sd_ratio"] = (out["sd"][0] / out["sd"][1]
+                       if x.size > 1 and y.size > 1 and out["sd"][1] > 0 else math.nan)
+    if (x.size > 1 and y.size > 1
+            and (np.any(x != np.median(x)) or np.any(y != np.median(y)))):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            r = sps.levene(x, y, center="median")
+        out["bf_stat"], out["bf_p"] = float(r.statistic), float(r.pvalue)
+    if bound is not None:
+        kx, ky = int(np.sum(x == bound)), int(np.sum(y == bound))
+        out["at_bound"] = [kx, ky]
+        if x.size and y.size:
+            out["fisher_p"] = float(sps.fisher_exact([[kx, x.size - kx], [ky, y.size - ky]])[1])
     return out
 
 

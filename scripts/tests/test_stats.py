@@ -303,6 +303,58 @@ def test_robust():
     assert stats.robust(["reproduced", "inconclusive", "reproduced"]) == "not robust"
 
 
+# ----------------------------------------------------------- secondary: spread (no verdict)
+def test_brown_forsythe_is_the_anova_of_absolute_deviations_from_the_median():
+    """x = 1, 2, 3 (median 2: deviations 1, 0, 1), y = 0, 5, 10 (median 5: 5, 0, 5). By hand:
+    group means 2/3 and 10/3, grand mean 2; between SS 32/3 (1 df), within SS 2/3 + 50/3 = 52/3
+    (4 df): F = (32/3) / (13/3) = 32/13, p = P(F(1, 4) > 32/13)."""
+    s = stats.spread_comparison([1, 2, 3], [0, 5, 10])
+    assert s["bf_stat"] == pytest.approx(32 / 13)
+    assert s["bf_p"] == pytest.approx(sps.f.sf(32 / 13, 1, 4))
+    assert s["sd"] == [pytest.approx(1.0), pytest.approx(5.0)] and s["sd_ratio"] == pytest.approx(0.2)
+    assert s["bound"] is None and s["at_bound"] is None and s["fisher_p"] is None
+
+
+def test_fisher_on_the_runs_at_the_bound_has_the_hypergeometric_answer():
+    """1 of 4 vs 3 of 4 runs at the bound: the tables with 0..4 X runs at it have probabilities
+    1, 16, 36, 16, 1 (/ 70); two-sided p = (1 + 16 + 16 + 1) / 70. 0 of 10 vs 10 of 10: only this
+    table and its mirror, p = 2 / C(20, 10)."""
+    s = stats.spread_comparison([-200, -150, -140, -130], [-200, -200, -200, -120], bound=-200)
+    assert s["at_bound"] == [1, 3] and s["fisher_p"] == pytest.approx(34 / 70)
+    s = stats.spread_comparison(np.arange(10.0), np.full(10, 500.0), bound=500)
+    assert s["at_bound"] == [0, 10] and s["fisher_p"] == pytest.approx(2 / math.comb(20, 10))
+    assert math.isfinite(s["bf_p"]) and s["sd"][1] == 0 and math.isnan(s["sd_ratio"])
+
+
+def test_a_floor_that_the_median_distance_reads_as_consistency_is_seen():
+    """Y fails the same way in 6 of 10 runs (-200, its median) and is far off in the other 4;
+    X is tight around -100. The pre-registered spread statistic, P(a run of X lies closer to
+    X's median than a run of Y to Y's), is 46/100 (X's 2 runs at its median tie Y's 6: 6 halves;
+    every X run beats Y's 4 others: 40): "X is not tighter". Brown-Forsythe and the share at the
+    floor see it: 0 of 10 vs 6 of 10 at -200, Fisher p = 2 C(14, 10) / C(20, 10)."""
+    x = np.array([-103, -102, -101, -100.5, -100, -100, -99.5, -99, -98, -97])
+    y = np.array([-200] * 6 + [-120, -130, -140, -150], dtype=float)
+    closer = stats.prob_improvement(-np.abs(x - np.median(x)), -np.abs(y - np.median(y)))
+    assert closer == pytest.approx(0.46)
+    s = stats.spread_comparison(x, y, bound=-200)
+    zx, zy = np.abs(x - np.median(x)), np.abs(y - np.median(y))
+    f = (10 * ((zx.mean() - np.r_[zx, zy].mean()) ** 2 + (zy.mean() - np.r_[zx, zy].mean()) ** 2)
+         / (((zx - zx.mean()) ** 2).sum() + ((zy - zy.mean()) ** 2).sum()) * 18)
+    assert s["bf_stat"] == pytest.approx(f) and s["bf_p"] == pytest.approx(sps.f.sf(f, 1, 18))
+    assert s["bf_p"] < 0.05   # 0.036: mean deviations 1.3 vs 26
+    assert s["at_bound"] == [0, 6]
+    assert s["fisher_p"] == pytest.approx(2 * math.comb(14, 10) / math.comb(20, 10))
+    lo, hi = s["sd_ratio_ci"]
+    assert lo <= s["sd_ratio"] <= hi < 1
+
+
+def test_spread_without_spread_or_runs_is_nan_not_an_error():
+    s = stats.spread_comparison([3, 3, 3], [3, 3], bound=3)
+    assert math.isnan(s["bf_p"]) and s["at_bound"] == [3, 2] and s["fisher_p"] == 1.0
+    s = stats.spread_comparison([1.0], [2.0, math.nan, 4.0])
+    assert s["n"] == [1, 2] and math.isnan(s["bf_p"]) and math.isnan(s["sd_ratio"])
+
+
 # ------------------------------------------------------------------------------------ power
 def test_power_table_shape_and_known_points():
     rows = stats.power_table(ns=(3, 10), family_sizes=(1, 10), sims=4000)
