@@ -33,6 +33,11 @@ Writes to <sweep>/report/ (or --out):
                            bold; every grid point is a cell of its own (model@point), figures are
                            per (env, model) with one line per point (curves_<env>_<model>, ...)
   table2.md/.tex           parameter counts, ours beside the paper's
+  metric_agreement.md/.tex  (claims files with a `protocol:`, the v2 study) per claim: how many
+                           metrics of its family's measure give its verdict's word, and the others'
+  spread_secondary.md/.tex  (the same) SECONDARY, not pre-registered, no verdict: each model vs
+                           the mlp on the primary metric, Brown-Forsythe p, runs at the env's
+                           bound (SCORE_BOUNDS: MountainCar's floor -200, ...) and Fisher's p
   paper_comparison.md      the paper's numbers beside ours, the verdict rule and the verdicts
   report.md                all of the above on one page;  stats.json  the numbers, as data
 The claims file (--paper; by default the sweep's entry in experiments/claims.yaml, so
@@ -1124,6 +1129,131 @@ def verdict_section(judged, out_dir, margin=stats.MARGIN):
     return "\n".join(parts)
 
 
+# ------------------------------------------------------- agreement and spread (v2 protocol)
+def metric_agreement(judged):
+    """{family: {claim: ...}}: per claim, its verdict (the primary metric's), robust or not, and
+    how many metrics of its family's measure give the primary's word (the primary counted):
+    "agree" of "of", and the word of each metric that differs ("others", metric -> word)."""
+    out = {}
+    for fid, fam in judged.items():
+        roles = mt.measure_metrics(fam["measure"])
+        out[fid] = {}
+        for cid, r in fam["claims"].items():
+            words = {m: r["metrics"][m]["verdict"] for m, _ in roles}
+            out[fid][cid] = {"verdict": r["verdict"], "robust": r["robust"],
+                             "agree": sum(w == r["verdict"] for w in words.values()),
+                             "of": len(words),
+                             "others": {m: w for m, w in words.items() if w != r["verdict"]}}
+    return out
+
+
+ROBUST_TEXT = ("Robust (docs/protocol.md, pre-registered): the same verdict word under the "
+               "primary metric and every secondary metric of the family's measure: for final "
+               "performance greedy final, last 100 and best 100; for speed to solve first greedy "
+               "solve and training solve; for area greedy AUC, whole run and first greedy solve. "
+               "The metrics shown for sensitivity only (final performance: last 50, whole run, "
+               "greedy AUC; speed to solve: greedy AUC) are not consulted, so a robust verdict can "
+               "differ from them, even where they give a significant verdict the other way.")
+
+
+def agreement_table(agreement, out_dir):
+    header = ["family", "claim", "verdict (primary metric)", "robust", "metrics giving that word",
+              "the other metrics' words"]
+    rows = []
+    for fid, claims in agreement.items():
+        for cid, a in claims.items():
+            others = "; ".join(f"{mt.METRICS[m].title}: {w}" for m, w in a["others"].items())
+            rows.append([f"`{fid}`", f"`{cid}`", f"**{a['verdict']}**", a["robust"],
+                         f"{a['agree']} of {a['of']}", others or "-"])
+    notes = (ROBUST_TEXT + " Counted here: every metric of the family's measure (6 for final "
+             "performance, 3 for speed to solve and for area; scripts/metrics.py MEASURES), the "
+             "primary included, each under its own Holm step over the family (the sensitivity "
+             "tables).")
+    return write_table(os.path.join(out_dir, "metric_agreement"), header, rows,
+                       "How many metrics agree with each verdict", notes)
+
+
+# The bound of the primary metric (greedy final) per env at which runs can pile up: the return
+# of an evaluation episode that lasts the whole time limit (src/envs/*.h, max_episode_steps)
+# at a fixed reward per step. CartPole +1 per step, 500 steps: a ceiling (every greedy episode
+# balanced to the end); MountainCar -1 per step, 200 steps, and Acrobot -1 per step, 500 steps:
+# floors (every greedy episode timed out). A run's greedy final (the mean over the episodes of its
+# last 3 evaluation points, 60 in v2) equals the bound only if every one of those episodes does. Pendulum has none that runs reach (a step
+# costs between 0 and about -16.3, by the state): the test at the bound does not apply there.
+SCORE_BOUNDS = {"cartpole": ("ceiling", 500.0), "mountaincar": ("floor", -200.0),
+                "acrobot": ("floor", -500.0)}
+
+
+def spread_stats(groups, scores):
+    """{env: {model: stats.spread_comparison(model, BASELINE)}} on the primary metric over the
+    completed runs, with the env's SCORE_BOUNDS; tuning grids and envs without a baseline are
+    left out."""
+    out = {}
+    for env in cr.env_order(groups):
+        models = groups[env]
+        if has_points(models) or BASELINE not in scores[env]:
+            continue
+        kind, bound = SCORE_BOUNDS.get(env, (None, None))
+        y = scores[env][BASELINE][PRIMARY]
+        out[env] = {m: dict(stats.spread_comparison(scores[env][m][PRIMARY], y, bound),
+                            bound_kind=kind)
+                    for m in model_order(models) if m != BASELINE}
+    return out
+
+
+def spread_claims(judged):
+    """{(env, model): "`claim`: verdict"} for the pre-registered spread claims (`less_std`) on
+    the primary metric that compare a model with the BASELINE, either way round."""
+    out = {}
+    for fam in judged.values():
+        if mt.MEASURES[fam["measure"]]["primary"] != PRIMARY:
+            continue
+        for cid, c in fam["claims"].items():
+            if c["kind"] == "less_std" and BASELINE in (c["x"], c["y"]):
+                other = c["y"] if c["x"] == BASELINE else c["x"]
+                out.setdefault((c["env"], other), []).append(f"`{cid}`: {c['verdict']}")
+    return {k: "; ".join(v) for k, v in out.items()}
+
+
+def spread_table(spread, judged, out_dir):
+    header = ["env", f"model vs {BASELINE}", "n", f"SD (model; {BASELINE})",
+              "SD ratio [95% CI]", "Brown-Forsythe p", f"runs at the bound (model; {BASELINE})",
+              "Fisher exact p", "pre-registered spread claim (its verdict)"]
+    claims = spread_claims(judged)
+    rows = []
+    for env, models in spread.items():
+        for m, s in models.items():
+            if s["bound"] is None:
+                at, fisher = "no bound (not applied)", "-"
+            else:
+                at = (f"{s['at_bound'][0]}/{s['n'][0]}; {s['at_bound'][1]}/{s['n'][1]} "
+                      f"({s['bound_kind']} {fmt(s['bound'], 0)})")
+                fisher = fmt_p(s["fisher_p"])
+            rows.append([cr.env_title(env), m, f"{s['n'][0]}, {s['n'][1]}",
+                         f"{fmt(s['sd'][0])}; {fmt(s['sd'][1])}",
+                         f"{fmt(s['sd_ratio'], 2)} {fmt_ci(s['sd_ratio_ci'], 2)}",
+                         fmt_p(s["bf_p"]), at, fisher, claims.get((env, m), "-")])
+    bounds = "; ".join(f"{cr.env_title(e)} {k} {fmt(b, 0)}" for e, (k, b) in SCORE_BOUNDS.items()
+                       if e in spread)
+    notes = ("SECONDARY, not pre-registered: this table decides no verdict and is in no Holm "
+             "family; its p-values are unadjusted. Each model against the "
+             f"{BASELINE} of its env on the primary metric ({mt.METRICS[PRIMARY].title}), "
+             "completed runs only. Brown-Forsythe: scipy.stats.levene(center='median'), the "
+             "ANOVA of each run's absolute distance to its model's median, two-sided. At the "
+             "bound: runs whose score is exactly the env's bound, the return of an evaluation "
+             "episode that lasts the whole time limit, i.e. every greedy episode of the last 3 "
+             f"evaluation points there ({bounds}); Fisher's exact test (two-sided) "
+             "on the 2 x 2 table of runs at the bound and not. Envs without such a bound: not "
+             "applied. SD ratio: SD(model) / SD(baseline), 95% percentile bootstrap CI "
+             "(descriptive). The pre-registered spread claims (`less_std`) use P(a run of X lies "
+             "closer to X's median than a run of Y to Y's), which counts runs sitting at their "
+             "model's median, a floor included, as consistent; these tests weigh the other runs' "
+             "distances by size and count the runs at the bound.")
+    return write_table(os.path.join(out_dir, "spread_secondary"), header, rows,
+                       "Secondary (not pre-registered): spread and runs at the bound, "
+                       f"each model vs {BASELINE}", notes)
+
+
 # ---------------------------------------------------------------------------------------- main
 def clean(o):
     """JSON-ready: NaN/inf -> null, numpy scalars -> Python, keys -> str."""
@@ -1256,6 +1386,10 @@ def make_report(root, out_dir=None, window=20, paper_path=None, power_sims=20_00
     else:
         result = statistics(groups, scores, families, claims, power_sims, margin)
     st, pairs, judged, power_data, eval_bands = result
+    extra = {}
+    if claims.get("protocol"):   # the v2 study: agreement of the metrics, secondary spread tests
+        agreement, spread = metric_agreement(judged), spread_stats(groups, scores)
+        extra = {"metric_agreement": agreement, "secondary_spread": spread}
     timings.mark("statistics")
 
     n_used = sum(r.usable for r in runs)
@@ -1353,8 +1487,14 @@ def make_report(root, out_dir=None, window=20, paper_path=None, power_sims=20_00
         verdict_md = verdict_section(judged, out_dir, margin)
         power_md = power_table({f: j["family_size"] for f, j in judged.items()}, power_data,
                                out_dir, power_sims, margin)
-        comparison = "\n".join(["# The paper's numbers beside ours", "", scores_md, "", verdict_md,
-                                "## Power", "", power_md, ""])
+        comparison = ["# The paper's numbers beside ours", "", scores_md, "", verdict_md,
+                      "## Power", "", power_md, ""]
+        if extra:   # the v2 study: reported beside the protocol's verdicts
+            comparison += ["## How many metrics agree with each verdict", "",
+                           agreement_table(agreement, out_dir), "",
+                           "## Secondary (not pre-registered): spread and floors", "",
+                           spread_table(spread, judged, out_dir), ""]
+        comparison = "\n".join(comparison)
         with open(os.path.join(out_dir, "paper_comparison.md"), "w", encoding="utf-8") as f:
             f.write(comparison)
         parts += ["#" + comparison]   # its title one level down
@@ -1363,7 +1503,7 @@ def make_report(root, out_dir=None, window=20, paper_path=None, power_sims=20_00
     with open(os.path.join(out_dir, "stats.json"), "w", encoding="utf-8") as f:
         json.dump(clean({"cells": st, "pairwise": pairs, "families": judged, "power": power_data,
                          "excluded": {r.rel: r.excluded for r in excluded},
-                         "rule": used_rule(judged, margin)}), f, indent=1, sort_keys=True)
+                         "rule": used_rule(judged, margin), **extra}), f, indent=1, sort_keys=True)
     if memo and not stats.save_memo(memo):
         print(f"report.py: cannot write {memo} (statistics not cached)", file=sys.stderr)
     timings.mark("tables")

@@ -9,7 +9,9 @@ import re
 import shutil
 import sys
 
+import numpy as np
 import pytest
+from scipy import stats as sps
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, ".."))
@@ -129,7 +131,6 @@ def test_the_eval_band_is_the_iqm_at_each_point(v2):
     runs = sweep.groups()["pendulum"]["cheb4"]
     band = report.eval_band(runs)
     assert band["steps"] == list(range(10_000, 100_001, 10_000)) and band["runs"] == SEEDS
-    import numpy as np
     last = [r.evals[-1][1] for r in runs if r.usable]
     assert band["iqm"][-1] == pytest.approx(stats.iqm(np.array(last)))
     assert band["lo"][-1] <= band["iqm"][-1] <= band["hi"][-1]
@@ -233,7 +234,6 @@ def test_a_familys_own_margin_overrides_the_files_and_the_default_applies_withou
 
 
 def test_the_solve_band_counts_runs_at_the_threshold_by_each_point(v2):
-    import numpy as np
     sweep = report.cells.load(v2[0], jobs=1)
     for env in synth_runs.V2_SPECS:
         runs = [r for r in sweep.groups()[env]["mlp"] if r.usable]
@@ -254,3 +254,86 @@ def test_the_wilson_interval_is_scipys():
     lo, hi = stats.proportion_ci(7, 10)
     assert (round(lo, 4), round(hi, 4)) == (0.3968, 0.8922)
     assert all(map(lambda v: v != v, stats.proportion_ci(0, 0)))
+
+
+# ------------------------------------------- metric agreement, secondary spread (not verdicts)
+def test_the_agreement_table_counts_each_claims_words_under_every_metric(v2):
+    st = v2[1]
+    assert set(st["metric_agreement"]) == set(st["families"])
+    lines = open(os.path.join(v2[0], "report", "metric_agreement.md"), encoding="utf-8").read()
+    for fid, fam in st["families"].items():
+        for cid, c in fam["claims"].items():
+            a = st["metric_agreement"][fid][cid]
+            words = {m: j["verdict"] for m, j in c["metrics"].items()}
+            assert a["of"] == len(words) == len(mt.measure_metrics(fam["measure"]))
+            assert a["of"] == {"performance": 6, "efficiency": 3, "area": 3}[fam["measure"]]
+            assert a["agree"] == sum(w == c["verdict"] for w in words.values()) >= 1
+            assert a["others"] == {m: w for m, w in words.items() if w != c["verdict"]}
+            assert (a["verdict"], a["robust"]) == (c["verdict"], c["robust"])
+            assert f"| `{fid}` | `{cid}` | **{c['verdict']}** | {c['robust']} | {a['agree']} of {a['of']} |" in lines
+    assert report.ROBUST_TEXT in lines
+    text = open(os.path.join(v2[0], "report", "report.md"), encoding="utf-8").read()
+    assert "## How many metrics agree with each verdict" in text
+
+
+def test_the_secondary_spread_table_is_brown_forsythe_and_fisher_on_the_primary(v2, shaping):
+    st = v2[1]
+    sp = st["secondary_spread"]
+    assert set(sp) == set(synth_runs.V2_SPECS)
+    for env, models in sp.items():
+        y = np.array(st["cells"][env]["mlp"]["metrics"]["greedy_final"]["values"])
+        assert set(models) == set(st["cells"][env]) - {"mlp"}
+        for m, s in models.items():
+            x = np.array(st["cells"][env][m]["metrics"]["greedy_final"]["values"])
+            assert s["bf_p"] == pytest.approx(sps.levene(x, y, center="median").pvalue)
+            assert s["sd_ratio"] == pytest.approx(np.std(x, ddof=1) / np.std(y, ddof=1))
+            if env not in report.SCORE_BOUNDS:
+                assert s["bound"] is None and s["at_bound"] is None and s["fisher_p"] is None
+                continue
+            kind, b = report.SCORE_BOUNDS[env]
+            k = [int(np.sum(x == b)), int(np.sum(y == b))]
+            assert (s["bound_kind"], s["bound"], s["at_bound"]) == (kind, b, k)
+            assert s["fisher_p"] == pytest.approx(
+                sps.fisher_exact([[k[0], x.size - k[0]], [k[1], y.size - k[1]]])[1])
+    assert "pendulum" not in report.SCORE_BOUNDS
+    # in no family, no verdict: the families are the protocol's, and the table says so
+    assert set(st["families"]) == set(protocol()["families"]) - {"shaping"}
+    md = open(os.path.join(v2[0], "report", "spread_secondary.md"), encoding="utf-8").read()
+    assert md.startswith("**Secondary (not pre-registered)")
+    assert "SECONDARY, not pre-registered: this table decides no verdict and is in no Holm family" in md
+    assert "| Pendulum-v1 | cheb4 |" in md and "no bound (not applied)" in md
+    assert "`mountaincar_cheb4_more_stable`: " + st["families"]["paper_stability"]["claims"][
+        "mountaincar_cheb4_more_stable"]["verdict"] in md
+    text = open(os.path.join(v2[0], "report", "report.md"), encoding="utf-8").read()
+    assert "## Secondary (not pre-registered): spread and floors" in text
+    assert set(shaping[1]["secondary_spread"]) == {"acrobot"}
+    assert set(shaping[1]["secondary_spread"]["acrobot"]) == {"cheb8"}
+
+
+def test_the_score_bounds_are_the_time_limits_of_the_cpp_envs():
+    """CartPole +1 per step, MountainCar and Acrobot -1 per step, up to max_episode_steps."""
+    root = os.path.join(HERE, "..", "..", "src", "envs")
+    limits = {}
+    for name in ("cartpole.h", "mountain_car.h", "acrobot.h"):
+        with open(os.path.join(root, name), encoding="utf-8") as f:
+            m = re.search(r'\.id = "([^"]+)".*?\.max_episode_steps = (\d+)', f.read(), re.S)
+        limits[cr.env_label(m.group(1))] = int(m.group(2))
+    assert report.SCORE_BOUNDS == {"cartpole": ("ceiling", +1.0 * limits["cartpole"]),
+                                   "mountaincar": ("floor", -1.0 * limits["mountaincar"]),
+                                   "acrobot": ("floor", -1.0 * limits["acrobot"])}
+
+
+def test_reports_without_a_protocol_get_neither_table(v2, tune, tmp_path):
+    root = str(tmp_path / "paperlike")
+    for model in ("mlp", "cheb4"):
+        shutil.copytree(os.path.join(v2[0], "mountaincar", model), os.path.join(root, "mountaincar", model))
+    claims = {k: v for k, v in protocol().items() if k != "protocol"}
+    path = str(tmp_path / "claims.yaml")
+    with open(path, "w", encoding="utf-8") as f:
+        json.dump(claims, f)   # JSON is YAML
+    out = report.make_report(root, paper_path=path, power_sims=200, jobs=1)
+    for o in (out, os.path.join(tune, "report")):
+        assert not os.path.exists(os.path.join(o, "metric_agreement.md"))
+        assert not os.path.exists(os.path.join(o, "spread_secondary.md"))
+        s = json.load(open(os.path.join(o, "stats.json"), encoding="utf-8"))
+        assert "metric_agreement" not in s and "secondary_spread" not in s
