@@ -137,8 +137,8 @@ families:
         kind: less_std
         x: cheb8
         y: mlp
-  # The controls of experiments/sweeps/ablations.yaml (docs/reproduction.md, "What explains the
-  # difference"): Section 5.4 credits "the architectural advantage of the Chebyshev basis"; if
+  # The controls of experiments/sweeps/ablations.yaml (docs/history.md, "What explains the
+  # difference at 10 seeds"): Section 5.4 credits "the architectural advantage of the Chebyshev basis"; if
   # so, Ch-DQN beats the MLP fed the same normalised input, the MLP with as many parameters, and
   # a cosine basis of the same size, while normalisation or width alone change nothing.
   ablation_controls:

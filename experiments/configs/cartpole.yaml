@@ -1,7 +1,7 @@
 # CartPole-v1 for the paper grid (Yazdannik et al., Section 4). Keys: docs/configuration.md.
 # Paper Table 1 values are marked "paper"; the rest the paper leaves out ("environment-specific")
-# and were chosen by tuning the MLP baseline first (docs/reproduction.md, "How it was run"), then used
-# unchanged for every model of this env.
+# and were chosen by tuning the MLP baseline first (docs/history.md, "How the 3- and 10-seed
+# studies were run"), then used unchanged for every model of this env.
 config_version: 2       # the file format (docs/configuration.md, "Versions")
 env: CartPole-v1
 seed: 0

@@ -1,6 +1,7 @@
 # MountainCar-v0 for the paper grid (Yazdannik et al., Section 4). Keys: docs/configuration.md.
 # Paper Table 1 values are marked "paper"; the rest were chosen by tuning the MLP baseline
-# first (docs/reproduction.md, "How it was run"), then used unchanged for every model of this env.
+# first (docs/history.md, "How the 3- and 10-seed studies were run"), then used unchanged for
+# every model of this env.
 config_version: 2       # the file format (docs/configuration.md, "Versions")
 env: MountainCar-v0
 seed: 0

@@ -1,4 +1,4 @@
-# The controls the paper lacks (docs/reproduction.md, "What explains the difference"), 10 seeds:
+# The controls the paper lacks (docs/history.md, "What explains the difference at 10 seeds"), 10 seeds:
 #   mlp       the standard DQN baseline (raw state)
 #   mlp_norm  the MLP fed the same normalised, clamped input as Ch-DQN   -> basis or normalisation?
 #   mlp_wide  an MLP widened to Ch-DQN's parameter count                -> basis or capacity?

@@ -1,5 +1,5 @@
 # The paper grid (paper.yaml) with 10 seeds per cell, enough to tell the models apart.
-# (docs/reproduction.md, "What explains the difference").
+# (docs/history.md, "What explains the difference at 10 seeds").
 #   experiments/run_sweep.sh experiments/sweeps/paper10.yaml
 # Results: results/paper10/<env>/<model>/seed<k>/ and results/paper10/report/.
 # Schema: docs/configuration.md ("Sweep files"). Edit freely: add models, seeds, grid axes.

@@ -1,7 +1,8 @@
-"""docs/reproduction.md (and docs/performance.md's copied tables) against the regenerated
-reports: the verdict rules are quoted verbatim, copied tables are still what the reports say,
-composed tables use only the reports' numbers, verdict words given to a claim id are the
-report's, and every figure and report file it points to exists."""
+"""docs/reproduction.md and docs/history.md (and docs/performance.md's copied tables) against
+the regenerated reports: the verdict rules are quoted verbatim, copied tables are still what the
+reports say, composed tables use only the reports' numbers, verdict words given to a claim id
+are the report's (and so are the metric-agreement counts written beside them), every figure and
+report file they point to exists, and the main result is on reproduction.md's first screen."""
 
 import json
 import os
@@ -15,13 +16,18 @@ import stats  # noqa: E402
 
 ROOT = os.path.join(os.path.dirname(__file__), "..", "..")
 DOC = os.path.join(ROOT, "docs", "reproduction.md")
+HISTORY = os.path.join(ROOT, "docs", "history.md")   # the 3- and 10-seed studies, moved out of DOC
 MARKER = re.compile(r"<!-- (copied|numbers) from ((?:results/\S+ )+)-->")
 NUMBER = re.compile(r"\d+(?:\.\d+)?(?:e-?\d+)?")
 
 
 def doc_text():
-    with open(DOC, encoding="utf-8") as f:
-        return f.read()
+    """reproduction.md and history.md, one after the other."""
+    texts = []
+    for path in (DOC, HISTORY):
+        with open(path, encoding="utf-8") as f:
+            texts.append(f.read())
+    return "\n".join(texts)
 
 
 def read(path):
@@ -35,7 +41,7 @@ def quoted_words(text):
 
 
 def marked_tables():
-    """[(kind, [source paths], [table rows])] for every marker in the doc (and in
+    """[(kind, [source paths], [table rows])] for every marker in the docs (and in
     docs/performance.md, which copies the studies' measured compute)."""
     with open(os.path.join(ROOT, "docs", "performance.md"), encoding="utf-8") as f:
         lines = (doc_text() + "\n" + f.read()).splitlines()
@@ -126,3 +132,47 @@ def test_paths_the_doc_names_exist():
     assert len(paths) > 10
     for p in sorted(paths):
         assert os.path.exists(os.path.join(ROOT, p)), p
+
+
+AGREE_REF = re.compile(r"`([a-z0-9_]+)`:\s+\*\*([^*]+)\*\*\s+\((\d+) of (\d+) metrics")
+
+
+def v2_agreement():
+    """{claim id: (agree, of)} of the v2 reports' metric_agreement tables."""
+    out = {}
+    for path in V2_REPORTS:
+        for claims in json.loads(read(path))["metric_agreement"].values():
+            for cid, a in claims.items():
+                if a["verdict"] not in ("no data", "not run"):
+                    out[cid] = (a["agree"], a["of"])
+    return out
+
+
+def test_agreement_counts_the_doc_gives_are_the_reports():
+    """`claim_id`: **verdict** (k of n metrics): k and n are the report's metric_agreement."""
+    agreement = v2_agreement()
+    named = AGREE_REF.findall(doc_text())
+    assert len(named) >= 5
+    for cid, _, k, n in named:
+        assert cid in agreement, f"{cid}: no such v2 claim"
+        assert (int(k), int(n)) == agreement[cid], \
+            f"the doc says {cid}: {k} of {n} metrics; the report: {agreement[cid]}"
+
+
+def test_the_main_result_is_on_the_first_screen_and_history_is_apart():
+    """reproduction.md: a contents list, then the main result within the first 50 lines, naming
+    verdicts by claim id (checked above); the 3- and 10-seed studies live in history.md, linked."""
+    with open(DOC, encoding="utf-8") as f:
+        lines = f.read().splitlines()
+    head = "\n".join(lines[:50])
+    assert "**Contents**" in "\n".join(lines[:5])
+    assert "## The main result" in head
+    start = head.index("## The main result")
+    assert len(CLAIM_REF.findall(head[start:])) >= 6
+    assert "(history.md)" in head
+    text = "\n".join(lines)
+    assert "## History" not in text and "results/paper10/report/sensitivity" not in text
+    with open(HISTORY, encoding="utf-8") as f:
+        history = f.read()
+    assert "results/paper10/report/sensitivity_paper_performance.md" in history
+    assert "(reproduction.md)" in history
