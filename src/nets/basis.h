@@ -3,6 +3,7 @@
 
 #include <cstdint>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 
@@ -34,7 +35,7 @@ inline int64_t basis_feature_count(Basis basis, int64_t obs_dim, int64_t degree)
       return n;
     }
   }
-  return 0;
+  throw std::logic_error("basis_feature_count: not a basis");
 }
 
 inline std::string to_string(Basis basis) {

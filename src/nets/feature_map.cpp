@@ -180,7 +180,10 @@ int64_t FeatureMap::compute(const float* obs, float* out) const {
       return clamped;
     }
   }
-  return clamped;
+  // Unreachable for a basis the switch covers (-Werror=switch makes a missing case a build
+  // error); an out-of-range value must never leave phi unwritten.
+  throw std::logic_error(
+      fmt::format("FeatureMap::compute: basis {} has no fast-path loop", static_cast<int>(basis_)));
 }
 
 }  // namespace chdqn
