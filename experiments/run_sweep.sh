@@ -87,7 +87,26 @@ if [ "$backend" = slurm ]; then
 elif [ "$mem_given" = 0 ]; then
   plan_args+=(--slots "$jobs")
 fi
+# Who holds a sweep folder's lock: the runner's pid it wrote, and every live process that has the
+# lock file open - the runner, or the jobs of a runner that was killed (SIGKILL leaves its jobs
+# running, and they hold the lock they inherited until they end).
+lock_holders() {
+  local lock=$1 want pid p seen=' ' out
+  want=$(readlink -f "$lock")
+  pid=$(head -c 32 "$lock" 2>/dev/null | tr -dc '0-9')
+  out="runner pid ${pid:-unknown}"
+  [ -n "$pid" ] && [ ! -d "/proc/$pid" ] && out="$out, which has ended"
+  for p in $(find /proc/[0-9]*/fd -maxdepth 1 -lname "$want" 2>/dev/null | cut -d/ -f3); do
+    case "$seen" in *" $p "*) continue ;; esac
+    seen="$seen$p "
+    [ "$p" = "$$" ] || [ "$p" = "$BASHPID" ] && continue
+    out="$out; held by pid $p: $(tr '\0' ' ' < "/proc/$p/cmdline" 2>/dev/null | cut -c 1-160)"
+  done
+  printf '%s' "$out"
+}
+
 roots=()   # each sweep's folder, in the order given
+lock_fds=()  # and its lock's descriptor
 names=()   # and its name
 for sweep in "${sweeps[@]}"; do
   plan=$("$chdqn" sweep plan "$sweep" --out "$out" "${plan_args[@]}") || exit 2
@@ -98,16 +117,23 @@ done
 for i in "${!roots[@]}"; do
   root=${roots[$i]}
   mkdir -p "$root" || die "cannot create $root"
-  # One runner per sweep folder, for its whole life (and its jobs'): flock is released by the
-  # kernel on any exit. On NFS, Linux implements flock with fcntl locks (docs/slurm.md).
-  exec {lock_fd}>>"$root/.lock"
+  # One runner per sweep folder, for its whole life: flock is released by the kernel on any
+  # exit. On NFS, Linux implements flock with fcntl locks (docs/slurm.md). The lock file gets
+  # the runner's pid written into it, so it must be a plain file of its own, not a link to one.
+  lock="$root/.lock"
+  if [ -L "$lock" ] || { [ -e "$lock" ] && { [ ! -f "$lock" ] || [ "$(stat -c %h "$lock")" != 1 ]; }; }; then
+    die "$lock is not a plain file of its own (a symbolic or hard link, or not a file); remove it"
+  fi
+  exec {lock_fd}>>"$lock" || die "cannot open $lock"
+  lock_fds+=("$lock_fd")
   if ! flock -n "$lock_fd"; then
-    die "$root is being run by another run_sweep.sh ($(cat "$root/.lock" 2>/dev/null | sed 's/^/pid /' || echo 'pid unknown')); wait for it or stop it"
+    die "$root is being run by another run_sweep.sh or its jobs ($(lock_holders "$lock")); wait for them or stop them"
   fi
 done
 for i in "${!roots[@]}"; do   # every lock is held
   root=${roots[$i]}
-  printf '%s\n' "$$" > "$root/.lock"
+  # Through the open descriptor (/dev/fd), so the pid goes into the file that is locked.
+  printf '%s\n' "$$" > "/dev/fd/${lock_fds[$i]}"
   "$chdqn" sweep plan "${sweeps[$i]}" --out "$out" --write "${plan_args[@]}" > "$root/plan.tsv.tmp" \
     && mv "$root/plan.tsv.tmp" "$root/plan.tsv" || { echo "run_sweep.sh: planning failed" >&2; exit 1; }
   mkdir -p "$root/logs"
@@ -213,12 +239,12 @@ reap() {  # collect finished jobs
   done
 }
 
-stop_all() {  # SIGINT/SIGTERM: the jobs checkpoint and stop; no new job starts
+stop_all() {  # SIGINT/SIGTERM/SIGHUP: the jobs checkpoint and stop; no new job starts
   stopping=1
   echo "run_sweep.sh: stopping; running jobs checkpoint and can be resumed by rerunning"
   for pid in "${!pid_job[@]}"; do kill -TERM "$pid" 2>/dev/null; done
 }
-trap stop_all INT TERM
+trap stop_all INT TERM HUP
 
 last_progress=0
 for line in "${todo[@]}"; do
@@ -231,6 +257,8 @@ for line in "${todo[@]}"; do
   [ "$stopping" = 1 ] && break
   log=$(log_of "${roots[$i]}" "$job")
   [ ${#roots[@]} -gt 1 ] && job="${names[$i]}/$job"
+  # The job inherits the sweep locks' descriptors: if this runner is killed (SIGKILL), its
+  # jobs go on, and hold the sweep until they end; the next runner is refused naming them.
   "$chdqn" train --config "$config" --seeds "$seeds" --resume --quiet > "$log" 2>&1 &
   pid_job[$!]=$job; pid_log[$!]=$log; pid_sweep[$!]=$i
 done
@@ -239,7 +267,7 @@ while [ "${#pid_job[@]}" -gt 0 ]; do
   now=$EPOCHSECONDS
   if [ $((now - last_progress)) -ge 15 ]; then show_progress; last_progress=$now; fi
 done
-trap - INT TERM
+trap - INT TERM HUP
 for r in "${roots[@]}"; do
   "$chdqn" sweep status "$r/plan.tsv" --update || echo "run_sweep.sh: cannot refresh $r/plan.tsv" >&2
 done

@@ -31,12 +31,13 @@ target_compile_definitions(chdqn_core_tests PRIVATE
 add_dependencies(chdqn_core_tests chdqn)
 
 chdqn_test_group(chdqn_core_tests nets "[nets]")
-target_sources(chdqn_core_tests PRIVATE test_config.cpp test_dqn.cpp test_resume.cpp test_runs.cpp
-                                        test_sweep.cpp)
+target_sources(chdqn_core_tests PRIVATE test_attacks.cpp test_config.cpp test_dqn.cpp
+                                        test_resume.cpp test_runs.cpp test_sweep.cpp)
 target_link_libraries(chdqn_core_tests PRIVATE chdqn_config)
 target_compile_definitions(chdqn_core_tests PRIVATE CHDQN_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
-chdqn_test_group(chdqn_core_tests config "[config]")
+chdqn_test_group(chdqn_core_tests config "[config]~[attack]")
+chdqn_test_group(chdqn_core_tests attack "[attack]")
 chdqn_test_group(chdqn_core_tests dqn "[dqn]")
 chdqn_test_group(chdqn_core_tests resume "[resume]")
 # Run folders that cannot be corrupted (tests/test_runs.cpp): one group per concern, so ctest -j

@@ -47,7 +47,7 @@ for _ in $(seq 600); do [ -f "$out/two/preempt/cartpole/cheb4/seed0/curve.csv" ]
 $runner tests/data/sweeps/preempt.yaml --out "$out/two" --no-report > "$out/second.log" 2>&1
 rc=$?
 [ "$rc" = 2 ] || { cat "$out/second.log"; fail "the second runner exited $rc, not 2"; }
-grep -q "is being run by another run_sweep.sh (pid $first)" "$out/second.log" || { cat "$out/second.log"; fail "no holder pid"; }
+grep -q "is being run by another run_sweep.sh or its jobs (runner pid $first" "$out/second.log" || { cat "$out/second.log"; fail "no holder pid"; }
 
 # 4a. SIGTERM to the first runner's trainer: the runner exits 3 and names the job.
 pid=$(pgrep -f "chdqn train --config $out/two/preempt/cartpole/cheb4/job.yaml" | head -n 1)
@@ -105,3 +105,43 @@ build/chdqn train --config "$out/two/preempt/cartpole/cheb4/job.yaml" --seeds 0 
 cmp -s <(sed 's/,[^,]*$//' "$out/two/preempt/cartpole/cheb4/seed0/curve.csv") \
        <(sed 's/,[^,]*$//' "$out/solo/cartpole/cheb4/seed0/curve.csv") || fail "the resumed curve differs from an uninterrupted run"
 echo "runner lock, interrupts and resume: ok"
+
+# 6. A sweep folder's .lock that is a link is refused and its target left alone; a
+#    runner killed with SIGKILL leaves its job running, and the next runner is refused naming
+#    that live job (not only the dead runner), then resumes once the job has ended; SIGHUP to a
+#    runner stops it like SIGTERM (exit 3).
+mkdir -p "$out/sym/tiny"; printf 'precious\n' > "$out/victim"; ln -s "$out/victim" "$out/sym/tiny/.lock"
+$runner $tiny --out "$out/sym" --no-report > "$out/sym.log" 2>&1; rc=$?
+[ "$rc" = 2 ] || { cat "$out/sym.log"; fail "a symlinked sweep lock: exit $rc, not 2"; }
+[ "$(cat "$out/victim")" = precious ] || fail "the sweep lock's symlink target was overwritten"
+grep -q "not a plain file of its own" "$out/sym.log" || { cat "$out/sym.log"; fail "the link is not named"; }
+
+$runner tests/data/sweeps/preempt.yaml --out "$out/kill" --no-report > "$out/kill1.log" 2>&1 &
+killed=$!
+job=''
+for _ in $(seq 600); do
+  job=$(pgrep -f "chdqn train --config $out/kill/preempt/cartpole/cheb4/job.yaml" | head -n 1)
+  [ -n "$job" ] && break; sleep 0.1
+done
+[ -n "$job" ] || fail "the job of the runner to kill did not start"
+kill -KILL "$killed"; wait "$killed" 2>/dev/null
+kill -0 "$job" 2>/dev/null || fail "the job ended with its runner (the test needs it alive)"
+$runner tests/data/sweeps/preempt.yaml --out "$out/kill" --no-report > "$out/kill2.log" 2>&1; rc=$?
+[ "$rc" = 2 ] || { cat "$out/kill2.log"; fail "a runner while a killed runner's job lives: exit $rc, not 2"; }
+grep -q "runner pid $killed, which has ended; held by pid $job: .*chdqn train" "$out/kill2.log" \
+  || { cat "$out/kill2.log"; fail "the live job is not named"; }
+kill -TERM "$job"
+for _ in $(seq 600); do kill -0 "$job" 2>/dev/null || break; sleep 0.1; done
+! kill -0 "$job" 2>/dev/null || fail "the orphaned job did not stop on SIGTERM"
+$runner tests/data/sweeps/preempt.yaml --out "$out/kill" --no-report > "$out/kill3.log" 2>&1 \
+  || { cat "$out/kill3.log"; fail "the sweep did not resume after the orphaned job ended"; }
+cmp -s <(sed 's/,[^,]*$//' "$out/kill/preempt/cartpole/cheb4/seed0/curve.csv") \
+       <(sed 's/,[^,]*$//' "$out/solo/cartpole/cheb4/seed0/curve.csv") || fail "the resumed curve differs"
+
+$runner tests/data/sweeps/preempt.yaml --out "$out/hup" --no-report > "$out/hup.log" 2>&1 &
+hup=$!
+for _ in $(seq 600); do [ -f "$out/hup/preempt/cartpole/cheb4/seed0/checkpoint.pt" ] && break; sleep 0.1; done
+kill -HUP "$hup"
+wait "$hup"; rc=$?
+[ "$rc" = 3 ] || { cat "$out/hup.log"; fail "SIGHUP to the runner: exit $rc, not 3"; }
+echo "sweep lock links, a killed runner's live job, SIGHUP: ok"

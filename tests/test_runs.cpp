@@ -14,6 +14,7 @@
 #include <set>
 #include <string>
 #include <thread>
+#include <tuple>
 
 #include <torch/torch.h>
 #include <catch2/catch.hpp>
@@ -107,13 +108,14 @@ void check_no_backtrace(const std::string& output) {
 // first (this thread descheduled for the ~0.3 s from that checkpoint to the run's end) is
 // started again, up to 3 times.
 fs::path interrupted_run(const test::TempDir& tmp, const std::string& name,
-                         const std::map<std::string, std::string>& sets = {}) {
+                         const std::map<std::string, std::string>& sets = {},
+                         int signal = SIGTERM) {
   const fs::path run = tmp.path() / name / kRun;
   for (int attempt = 0; attempt < 3; ++attempt) {
     fs::remove_all(tmp.path() / name);
     const pid_t pid = test::spawn_cli(train_args(tmp / name, sets), tmp / (name + ".log"));
     REQUIRE(test::wait_for([&] { return fs::exists(run / "checkpoint.prev.pt"); }));
-    ::kill(pid, SIGTERM);
+    ::kill(pid, signal);
     const int code = test::wait_child(pid);
     INFO(test::slurp(tmp / (name + ".log")));
     if (code == 0) {
@@ -968,4 +970,186 @@ TEST_CASE(
   CHECK_THAT(out, Contains(taken.string()) && Contains("already holds a run"));
   CHECK(test::snapshot(tmp.path() / "out") == before);  // seed0, seed1: no folder, no .lock
   CHECK_FALSE(fs::exists(taken / ".lock"));
+}
+
+// ---- run folders under attack (an adversarial pass's cases)
+// -----------------------------------------------------
+
+TEST_CASE(
+    "--overwrite empties only a run folder: run_name '.' is refused, and a folder with "
+    "files chdqn did not write is left alone",
+    "[runs][cli][attack]") {
+  test::TempDir tmp;
+  const fs::path out = tmp.path() / "out";
+  fs::create_directories(out / "other_run");
+  std::ofstream(out / "other_run/curve.csv") << "episode\n1\n";
+  std::ofstream(out / "notes.txt") << "mine";
+  const auto before = test::snapshot(out);
+  std::string log;
+  for (const std::string name : {".", "./", "a/..", "\"{env}/.\"", "x//y"}) {
+    CAPTURE(name);
+    CHECK(test::run_cli(train_args(out.string(), {{"run_name", name}}, {"--overwrite"}), &log) ==
+          2);
+    CHECK_THAT(log, Contains("run_name: must be a folder under out_dir"));
+    CHECK(test::snapshot(out) == before);
+  }
+  // A run folder that holds something else too: --overwrite touches nothing, names it.
+  const fs::path run = out / kRun;
+  REQUIRE(test::run_cli(train_args(out.string(), {{"budget.steps", "600"}}), &log) == 0);
+  std::ofstream(run / "my_analysis.csv") << "keep me";
+  fs::create_directories(run / "plots");
+  const auto with_run = test::snapshot(out);
+  CHECK(test::run_cli(train_args(out.string(), {{"budget.steps", "600"}}, {"--overwrite"}), &log) ==
+        2);
+  CHECK_THAT(log, Contains(run.string()) && Contains("my_analysis.csv, plots/") &&
+                      Contains("that chdqn did not write"));
+  CHECK(test::snapshot(out) == with_run);
+  // Without them, --overwrite starts over in it as before.
+  fs::remove(run / "my_analysis.csv");
+  fs::remove(run / "plots");
+  CHECK(test::run_cli(train_args(out.string(), {{"budget.steps", "600"}}, {"--overwrite"}), &log) ==
+        0);
+  CHECK(test::slurp(out / "notes.txt") == "mine");
+  CHECK(fs::exists(out / "other_run/curve.csv"));
+}
+
+TEST_CASE("a run folder's .lock that is a symbolic or hard link is refused, its target untouched",
+          "[runs][cli][attack]") {
+  test::TempDir tmp;
+  const fs::path run = tmp.path() / "out" / kRun;
+  const fs::path victim = tmp.path() / "precious.txt";
+  for (const bool hard : {false, true}) {
+    CAPTURE(hard);
+    fs::remove_all(tmp.path() / "out");
+    fs::create_directories(run);
+    std::ofstream(victim) << "precious data";
+    if (hard) {
+      fs::create_hard_link(victim, run / ".lock");
+    } else {
+      fs::create_symlink(victim, run / ".lock");
+    }
+    std::string log;
+    CHECK(test::run_cli(train_args(tmp / "out"), &log) == 2);
+    CHECK_THAT(log, Contains((run / ".lock").string()) &&
+                        Contains(hard ? "a hard link" : "a symbolic link"));
+    CHECK(test::slurp(victim) == "precious data");
+    CHECK_FALSE(fs::exists(run / "curve.csv"));
+  }
+  // A dangling link is refused too (O_CREAT would create its target).
+  fs::remove_all(tmp.path() / "out");
+  fs::create_directories(run);
+  fs::create_symlink(tmp.path() / "made_by_link", run / ".lock");
+  std::string log;
+  CHECK(test::run_cli(train_args(tmp / "out"), &log) == 2);
+  CHECK_FALSE(fs::exists(tmp.path() / "made_by_link"));
+}
+
+TEST_CASE("--resume never trains a finished run again: summary.json missing or unreadable",
+          "[runs][cli][attack]") {
+  test::TempDir tmp;
+  const fs::path run = tmp.path() / "out" / kRun;
+  const auto args = train_args(tmp / "out", {{"budget.steps", "1500"}});
+  std::vector<std::string> resume = args;
+  resume.push_back("--resume");
+  std::string log;
+  REQUIRE(test::run_cli(args, &log) == 0);
+  const std::string summary = test::slurp(run / "summary.json");
+  for (const std::string damage : {"missing", "torn", "list", "no model.pt either"}) {
+    CAPTURE(damage);
+    std::ofstream(run / "summary.json", std::ios::trunc) << summary;
+    if (damage == "missing" || damage == "no model.pt either") fs::remove(run / "summary.json");
+    if (damage == "torn") fs::resize_file(run / "summary.json", 40);
+    if (damage == "list") std::ofstream(run / "summary.json", std::ios::trunc) << "[1, 2]\n";
+    if (damage == "no model.pt either") fs::rename(run / "model.pt", tmp.path() / "model.pt");
+    const auto before = test::snapshot(run);
+    CHECK(test::run_cli(resume, &log) == 2);
+    CHECK_THAT(log,
+               Contains(run.string()) && Contains("looks finished") && Contains("--overwrite"));
+    CHECK(test::snapshot(run) == before);
+    if (damage == "no model.pt either") fs::rename(tmp.path() / "model.pt", run / "model.pt");
+  }
+  // A run killed before its first checkpoint (a few rows, no summary, no model) starts over.
+  fs::remove(run / "summary.json");
+  fs::remove(run / "model.pt");
+  const std::string eval = test::slurp(run / "eval.csv");
+  std::ofstream(run / "eval.csv", std::ios::trunc) << eval.substr(0, eval.find('\n') + 1);
+  const std::string curve = test::slurp(run / "curve.csv");
+  std::ofstream(run / "curve.csv", std::ios::trunc)
+      << curve.substr(0, curve.find('\n', curve.find('\n', curve.find('\n') + 1) + 1) + 1);
+  CHECK(test::run_cli(resume, &log) == 0);
+  CHECK_THAT(log, Contains("has no checkpoint to resume from: starting it over"));
+  CHECK(test::without_last_column(test::slurp(run / "curve.csv")) ==
+        test::without_last_column(curve));
+}
+
+TEST_CASE(
+    "--resume verifies the rows it keeps: an edited curve.csv or eval.csv is refused, "
+    "not cut mid-row",
+    "[runs][cli][attack]") {
+  test::TempDir tmp;
+  const fs::path run = interrupted_run(tmp, "edit");
+  const std::string curve = test::slurp(run / "curve.csv");
+  const std::string eval = test::slurp(run / "eval.csv");
+  const auto edit = [&](const std::string& file, const std::string& text) {
+    std::ofstream(run / "curve.csv", std::ios::trunc | std::ios::binary) << curve;
+    std::ofstream(run / "eval.csv", std::ios::trunc | std::ios::binary) << eval;
+    std::ofstream(run / file, std::ios::trunc | std::ios::binary) << text;
+  };
+  // Row 3's return made longer (the rest shifts: the checkpoint's byte count lands mid-row).
+  const auto row3 = [&](const std::string& csv) {
+    std::size_t at = 0;
+    for (int i = 0; i < 3; ++i) at = csv.find('\n', at) + 1;
+    return at;
+  };
+  const std::size_t r3 = row3(curve);
+  const std::size_t ret = curve.find(',', curve.find(',', r3) + 1) + 1;
+  for (const auto& [file, text, message] :
+       std::vector<std::tuple<std::string, std::string, std::string>>{
+           {"curve.csv", curve.substr(0, ret) + "1" + curve.substr(ret), "is not the end of a row"},
+           {"curve.csv", curve.substr(0, ret) + "9" + curve.substr(ret + 1),
+            "row 3 is not episode 3 with the return"},
+           {"curve.csv", "x" + curve.substr(1), "does not begin with its header"},
+           {"eval.csv", "episode," + eval, "does not begin with its header"},
+       }) {
+    CAPTURE(file, message);
+    edit(file, text);
+    const auto before = test::snapshot(run);
+    std::string log;
+    CHECK(test::run_cli(train_args(tmp / "edit", {}, {"--resume"}), &log) == 2);
+    CHECK_THAT(log, Contains((run / file).string()) && Contains(message) &&
+                        Contains("was edited or replaced since its checkpoint"));
+    CHECK(test::snapshot(run) == before);
+  }
+  // The files as written: resumes to the uninterrupted run.
+  edit("curve.csv", curve);
+  std::string log;
+  CHECK(test::run_cli(train_args(tmp / "edit", {}, {"--resume"}), &log) == 0);
+  CHECK(curve_of(run) == reference().curve);
+}
+
+TEST_CASE("SIGHUP (a closed terminal) stops a run like SIGTERM: checkpoint, exit 3, resumable",
+          "[runs][cli][attack]") {
+  test::TempDir tmp;
+  const fs::path run = interrupted_run(tmp, "hup", {}, SIGHUP);
+  CHECK(summary_of(run).at("status") == "interrupted");
+  std::string log;
+  CHECK(test::run_cli(train_args(tmp / "hup", {}, {"--resume"}), &log) == 0);
+  CHECK(curve_of(run) == reference().curve);
+  CHECK(eval_of(run) == reference().eval);
+}
+
+TEST_CASE("a diverged run stays diverged: the rerun that skips it exits 1 too",
+          "[runs][cli][attack]") {
+  test::TempDir tmp;
+  const auto args = train_args(
+      tmp / "out",
+      {{"dqn.learning_rate", "1e30"}, {"dqn.learning_starts", "100"}, {"budget.steps", "3000"}});
+  std::vector<std::string> resume = args;
+  resume.push_back("--resume");
+  std::string log;
+  REQUIRE(test::run_cli(args, &log) == 1);
+  INFO(log);
+  REQUIRE(summary_of(tmp.path() / "out" / kRun).at("status") == "diverged");
+  CHECK(test::run_cli(resume, &log) == 1);
+  CHECK_THAT(log, Contains("skipped") && Contains("already diverged"));
 }

@@ -12,16 +12,20 @@
 //                                                 implementation, lever by lever (CPU time)
 //   train_sps / loop_sps ENV MODEL/VARIANT K=1 VALUE   --network-e2e: the same end to end
 // docs/performance.md records the numbers with the machine they were measured on.
-#include <fstream>
+#include <unistd.h>
+
+#include <filesystem>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.h"
+#include "core/files.h"
 #include "core/runtime.h"
 #include "dqn/bench.h"
 
 namespace chdqn::cli {
+namespace fs = std::filesystem;
 
 Command add_bench_command(CLI::App& app) {
   auto* cmd =
@@ -44,7 +48,8 @@ Command add_bench_command(CLI::App& app) {
   cmd->add_flag("--population", a->population,
                 "agent-updates/s for population sizes 1..32, reference and fast network");
   cmd->add_option("--populations", a->populations,
-                  "population sizes of --population (default: 1 4 8 16 32)");
+                  "population sizes of --population (default: 1 4 8 16 32)")
+      ->check(integer_in(1, 4096));
   cmd->add_flag("--levers", a->levers,
                 "Adam per tensor vs flat; features per minibatch vs per step");
   cmd->add_flag("--network", a->network,
@@ -53,15 +58,33 @@ Command add_bench_command(CLI::App& app) {
   cmd->add_flag("--network-e2e", a->network_e2e,
                 "training SPS with the network's reference vs fast implementation (interleaved)");
   cmd->add_option("--network-repeats", a->network_repeats,
-                  "interleaved end-to-end runs per variant for --network-e2e (default 3)");
+                  "interleaved end-to-end runs per variant for --network-e2e (default 3)")
+      ->check(integer_in(1, 1000));
   cmd->add_option("--e2e-steps", a->e2e_steps,
-                  "env steps of each end-to-end run (--e2e, --network-e2e; default 20000)");
+                  "env steps of each end-to-end run (--e2e, --network-e2e; default 20000)")
+      ->check(integer_in(1, int64_t{1} << 40));
   cmd->add_option("--models", a->models,
                   "CartPole models of --network / --network-e2e (default: mlp cheb4)");
-  cmd->add_option("--json", a->json, "also write the results as JSON to this file");
+  cmd->add_option("--json", a->json, "also write the results as JSON to this file")
+      ->check(non_empty_value());
   cmd->add_flag("--quick", a->quick, "fewer repetitions (a smoke test, noisy numbers)");
-  cmd->add_option("--threads", a->threads, "LibTorch / OpenBLAS threads (default 1)");
+  cmd->add_option("--threads", a->threads, "LibTorch / OpenBLAS threads (default 1)")
+      ->check(integer_in(1, usable_cores(), "the cores this process may run on"));
   return {cmd, [a]() {
+            // The JSON file's folder is checked before the benchmarks run (minutes), and the file
+            // is written atomically after them.
+            if (!a->json.empty()) {
+              const fs::path dir = fs::absolute(a->json).parent_path();
+              std::error_code ec;
+              if (!fs::is_directory(dir, ec) || ::access(dir.c_str(), W_OK) != 0 ||
+                  fs::is_directory(a->json, ec)) {
+                fmt::print(stderr, "chdqn bench: --json {}: {}\n", a->json,
+                           fs::is_directory(a->json, ec)
+                               ? "is a directory"
+                               : fmt::format("cannot write a file in {}", dir.string()));
+                return kExitBadInput;
+              }
+            }
             BenchOptions o;
             if (a->envs || a->updates || a->e2e || a->population || a->levers || a->network ||
                 a->network_e2e) {
@@ -101,16 +124,21 @@ Command add_bench_command(CLI::App& app) {
                                  {"value", r.value}});
             });
             if (!a->json.empty()) {
-              std::ofstream out(a->json);
-              out << nlohmann::json{{"runtime",
-                                     {{"blas", rt.blas_library},
-                                      {"blas_kind", rt.blas_kind},
-                                      {"blas_threads", rt.blas_threads},
-                                      {"torch_threads", rt.torch_threads},
-                                      {"libtorch", rt.torch_version}}},
-                                    {"results", results}}
-                         .dump(1)
-                  << "\n";
+              const std::string text = nlohmann::json{{"runtime",
+                                                       {{"blas", rt.blas_library},
+                                                        {"blas_kind", rt.blas_kind},
+                                                        {"blas_threads", rt.blas_threads},
+                                                        {"torch_threads", rt.torch_threads},
+                                                        {"libtorch", rt.torch_version}}},
+                                                      {"results", results}}
+                                           .dump(1) +
+                                       "\n";
+              try {
+                atomic_write(a->json, text);
+              } catch (const std::exception& e) {
+                fmt::print(stderr, "chdqn bench: --json: {}\n", e.what());
+                return kExitProblem;
+              }
             }
             return kExitOk;
           }};

@@ -141,19 +141,21 @@ Command add_sweep_command(CLI::App& app) {
   auto a = std::make_shared<SweepArgs>();
   auto* plan = cmd->add_subcommand("plan", "Expand a sweep file into jobs");
   plan->add_option("sweep", a->file, "sweep YAML (experiments/sweeps/*.yaml)")->required();
-  plan->add_option("--out", a->options.out, "results root (default: results)");
+  plan->add_option("--out", a->options.out, "results root (default: results)")
+      ->check(non_empty_value());
   plan->add_option("--seeds", a->seeds,
-                   "instead of the file's seeds: a count K (0..K-1) or a list (0-29)");
+                   "instead of the file's seeds: a count K (0..K-1) or a list (0-29)")
+      ->check(non_empty_value());
   plan->add_option("--envs", a->envs, "only these env labels (comma-separated)");
   plan->add_option("--models", a->models, "only these model labels (comma-separated)");
   plan->add_flag("--quick", a->options.quick, "apply the sweep's quick preset (<name>-quick)");
   plan->add_option("--pack", a->options.pack, "at most N seeds per job (default: all of a cell's)")
-      ->check(CLI::PositiveNumber);
+      ->check(integer_in(1, 100000));
   plan->add_option("--mem-per-job", a->mem_per_job,
                    "memory a job may use (4G, 4000M): populations are split to fit");
   plan->add_option("--slots", a->slots,
                    "jobs that run at once on this machine: each may use 1/N of its memory")
-      ->check(CLI::PositiveNumber);
+      ->check(integer_in(1, 4096));
   plan->add_flag("--write", a->write, "write each job's resolved config (job.yaml)");
   plan->add_option("--format", a->format, "tsv (default) or text")
       ->check(CLI::IsMember({"tsv", "text"}));

@@ -8,6 +8,7 @@
 // signal after checkpointing (rerun with --resume); 0 every run completed.
 #include <algorithm>
 #include <cstdio>
+#include <optional>
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -26,8 +27,9 @@ namespace {
 struct TrainArgs {
   std::string config;
   std::vector<std::string> sets;
-  std::string out;
-  std::string seeds;
+  std::optional<std::string> out;    // unset: the config's out_dir; "" is refused
+  std::optional<std::string> seeds;  // unset: the config's seed; "" is refused
+  std::string out_text, seeds_text;  // as CLI11 parses them, into out and seeds when given
   bool resume = false;
   bool overwrite = false;
   bool quiet = false;
@@ -43,12 +45,19 @@ int run_train(const TrainArgs& a) {
     }
     // Errors name the argument that caused them: "--set dqn.gamma=2: dqn.gamma: ...".
     std::vector<KeyOverride> overrides = command_line_overrides(a.sets);
-    if (!a.out.empty()) overrides.push_back(text_override("out_dir", a.out, "--out " + a.out));
+    if (a.out) overrides.push_back(text_override("out_dir", *a.out, "--out " + *a.out));
     LoadedConfig loaded = read_run_config(a.config, overrides);
     for (const auto& w : loaded.warnings) spdlog::warn("{}", w);  // a migrated config_version
     const RunConfig base = std::move(loaded.config);
     const std::vector<uint64_t> seeds =
-        a.seeds.empty() ? std::vector<uint64_t>{base.seed} : parse_seeds(a.seeds, "--seeds", false);
+        a.seeds ? parse_seeds(*a.seeds, "--seeds", false) : std::vector<uint64_t>{base.seed};
+    if (const int cores = usable_cores(); base.threads > cores) {
+      // 100,000 threads would make the machine unusable (and SIGTERM wait for them).
+      throw ConfigError("threads",
+                        fmt::format("{} is more than the {} core{} this process may use",
+                                    base.threads, cores, cores == 1 ? "" : "s"),
+                        a.config);
+    }
     if (seeds.size() > 1 && base.run_name.find("{seed}") == std::string::npos) {
       throw ConfigError(
           "run_name",
@@ -89,9 +98,10 @@ int run_train(const TrainArgs& a) {
   std::fflush(stdout);
   if (result.failed()) return kExitProblem;
   if (result.interrupted()) return kExitInterrupted;
-  const bool ok = std::all_of(result.members.begin(), result.members.end(), [](const auto& m) {
-    return m.status == RunStatus::kCompleted || (m.skipped && is_done(m.status));
-  });
+  // A diverged run stays diverged: skipped as already done, it still exits 1, as it did when it
+  // diverged.
+  const bool ok = std::all_of(result.members.begin(), result.members.end(),
+                              [](const auto& m) { return m.status == RunStatus::kCompleted; });
   return ok ? kExitOk : kExitProblem;
 }
 
@@ -103,12 +113,20 @@ Command add_train_command(CLI::App& app) {
   cmd->add_option("--config", a->config, "run config YAML (e.g. experiments/configs/cartpole.yaml)")
       ->required();
   cmd->add_option("--set", a->sets, "override a key: --set dqn.learning_rate=5e-4 (repeatable)");
-  cmd->add_option("--out", a->out, "output directory (overrides out_dir)");
-  cmd->add_option("--seeds", a->seeds, "train these seeds as one population: 0,1,2 or 0-9");
+  auto* out = cmd->add_option("--out", a->out_text, "output directory (overrides out_dir)")
+                  ->check(non_empty_value());
+  auto* seeds =
+      cmd->add_option("--seeds", a->seeds_text, "train these seeds as one population: 0,1,2 or 0-9")
+          ->check(non_empty_value());
   cmd->add_flag("--resume", a->resume, "continue from the run folder's checkpoint");
-  cmd->add_flag("--overwrite", a->overwrite, "delete an existing run folder's files first");
+  cmd->add_flag("--overwrite", a->overwrite,
+                "start over in a run folder that holds a run (its chdqn files are deleted first)");
   cmd->add_flag("--quiet", a->quiet, "no progress output");
-  return {cmd, [a]() { return run_train(*a); }};
+  return {cmd, [a, out, seeds]() {
+            if (out->count() > 0) a->out = a->out_text;
+            if (seeds->count() > 0) a->seeds = a->seeds_text;
+            return run_train(*a);
+          }};
 }
 
 }  // namespace chdqn::cli

@@ -35,7 +35,7 @@ int main(int argc, char** argv) {
     return code == 0 ? kExitOk : kExitBadInput;
   }
   try {
-    return follow.run();
+    return finish_output("sweep", follow.run());
   } catch (const std::exception& e) {  // the message, on one line
     std::fprintf(stderr, "chdqn sweep: error: %s\n", e.what());
     return kExitProblem;

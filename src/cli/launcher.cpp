@@ -1,9 +1,10 @@
-// chdqn: starts chdqn-torch (the program, next to this file) with SIGINT and SIGTERM blocked.
+// chdqn: starts chdqn-torch (the program, next to this file) with SIGINT, SIGTERM and SIGHUP
+// blocked.
 //
 // LibTorch takes 0.2 s to seconds (on a loaded machine) to load and initialise before main()
 // runs; a SIGTERM in that window would kill the process with the default action (exit 143)
 // instead of reaching the handler that makes `chdqn train` exit 3. This launcher uses only libc,
-// so it blocks the two signals within a millisecond of exec; the mask survives execv, a signal
+// so it blocks the three signals within a millisecond of exec; the mask survives execv, a signal
 // that arrives meanwhile stays pending, and chdqn-torch's main() delivers it to the handler
 // when it installs it (core/signals.h). The pid does not change (execv), so Slurm, the sweep
 // runner and the run-folder lock see one process.
@@ -37,6 +38,7 @@ int main(int argc, char** argv) {
   sigemptyset(&stop);
   sigaddset(&stop, SIGINT);
   sigaddset(&stop, SIGTERM);
+  sigaddset(&stop, SIGHUP);
   sigprocmask(SIG_BLOCK, &stop, nullptr);
 
   char self[PATH_MAX];

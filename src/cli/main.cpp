@@ -49,7 +49,7 @@ int main(int argc, char** argv) {
     // Only training polls the stop request; every other command keeps the default actions.
     if (c.app->get_name() != "train") chdqn::StopRequest::uninstall();
     try {
-      return c.run();
+      return finish_output(c.app->get_name(), c.run());
     } catch (const std::exception& e) {  // one line, never a raw LibTorch backtrace
       std::fprintf(stderr, "chdqn %s: error: %s\n", c.app->get_name().c_str(),
                    chdqn::one_line(e).c_str());

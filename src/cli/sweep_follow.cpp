@@ -58,7 +58,7 @@ SweepFollowCommands add_sweep_follow_commands(CLI::App& sweep) {
   auto* eta = sweep.add_subcommand("eta", "Remaining wall time of a plan's unfinished jobs");
   eta->add_option("plan", a->plan, "plan.tsv")->required();
   eta->add_option("--slots", a->slots, "jobs run in parallel (default 1)")
-      ->check(CLI::PositiveNumber);
+      ->check(integer_in(1, 4096));
   eta->add_flag("--seconds", a->seconds, "print seconds instead of ~1h05m");
   return {status, eta, [a, status]() { return status->parsed() ? run_status(*a) : run_eta(*a); }};
 }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -39,12 +40,21 @@ std::vector<uint64_t> parse_seeds(const std::string& text, const std::string& ke
     return ConfigError(key, fmt::format("'{}' {}", text, why));
   };
   const auto number = [&](const std::string& t) {
-    if (t.empty() || t.find_first_not_of("0123456789") != std::string::npos || t.size() > 19) {
+    if (t.empty() || t.find_first_not_of("0123456789") != std::string::npos) {
       throw bad(count_allowed ? "is not a seed count (K: seeds 0..K-1) or a list like 0,1,2 or 0-9"
                               : "is not a seed list like 0,1,2 or 0-9");
     }
+    // A seed is at most 2^63 - 1 (the config's `seed` key holds what int64 holds).
+    constexpr uint64_t kMaxSeed = (uint64_t{1} << 63) - 1;
+    if (t.size() > 19 || std::stoull(t) > kMaxSeed) {
+      throw bad(fmt::format("has the seed {}, above the largest seed {}", t, kMaxSeed));
+    }
     return std::stoull(t);
   };
+  if (text.empty() || text.front() == ',' || text.back() == ',' ||
+      text.find(",,") != std::string::npos) {
+    throw bad("has an empty item (a list is like 0,1,2 or 0-9, without empty items)");
+  }
   std::vector<uint64_t> out;
   if (count_allowed && !text.empty() && text.find_first_of(",-") == std::string::npos) {
     const uint64_t k = number(text);
@@ -143,6 +153,20 @@ std::vector<std::vector<Override>> read_grid(const YAML::Node& grid, const std::
       throw ConfigError(where + "." + key, "expected a non-empty list of values", file,
                         line_of(axis.second));
     }
+    // The same value twice would make two jobs write one folder.
+    for (std::size_t i = 0; i < axis.second.size(); ++i) {
+      for (std::size_t j = 0; j < i; ++j) {
+        if (yaml_text(axis.second[i]) == yaml_text(axis.second[j])) {
+          throw ConfigError(
+              where + "." + key,
+              fmt::format("the value {} is listed twice (at lines {} and {}); each grid value "
+                          "makes its own job and folder",
+                          yaml_text(axis.second[i]), line_of(axis.second[j]),
+                          line_of(axis.second[i])),
+              file, line_of(axis.second[i]));
+        }
+      }
+    }
     std::vector<std::vector<Override>> next;
     for (const auto& p : points) {
       for (const auto& v : axis.second) {
@@ -225,6 +249,15 @@ SweepPlan expand_sweep(const std::string& path, const SweepOptions& opt) {
   }
   if (opt.quick) plan.name += "-quick";
   plan.root = (fs::path(opt.out) / plan.name).string();
+  // plan.tsv separates its columns by tabs and a job's run folders by commas.
+  if (const auto bad = plan.root.find_first_of(",\t\n\r"); bad != std::string::npos) {
+    throw ConfigError(
+        opt.out.find_first_of(",\t\n\r") != std::string::npos ? "--out" : "name",
+        fmt::format("'{}' contains {}, which plan.tsv uses as a separator; choose a folder "
+                    "without commas, tabs or newlines",
+                    plan.root, plan.root[bad] == ',' ? "a comma" : "a tab or newline"),
+        opt.out.find_first_of(",\t\n\r") != std::string::npos ? "" : path);
+  }
 
   std::vector<uint64_t> seeds = {0, 1, 2};
   if (const YAML::Node s = root["seeds"]) seeds = read_seeds(s, path);
@@ -235,6 +268,10 @@ SweepPlan expand_sweep(const std::string& path, const SweepOptions& opt) {
   const auto overrides = read_overrides(root["overrides"], "overrides", path);
   const auto quick = read_overrides(root["quick"], "quick", path);
   const YAML::Node env_overrides = root["env_overrides"];
+  if (env_overrides && !env_overrides.IsNull() && !env_overrides.IsMap()) {
+    throw ConfigError("env_overrides", "expected env: {key.path: value}", path,
+                      line_of(env_overrides));
+  }
 
   const std::vector<std::vector<Override>> points = read_grid(root["grid"], "grid", path, {{}});
   const YAML::Node env_grid = root["env_grid"];
@@ -289,6 +326,23 @@ SweepPlan expand_sweep(const std::string& path, const SweepOptions& opt) {
             path, line_of(item));
       }
       skip.push_back(cell);
+    }
+  }
+
+  // An env in env_overrides or env_grid that the sweep does not have is a typo, not a no-op.
+  for (const char* key : {"env_overrides", "env_grid"}) {
+    const YAML::Node n = root[key];
+    if (!n || !n.IsMap()) continue;
+    for (const auto& entry : n) {
+      const std::string env = entry.first.Scalar();
+      if (!envs[env]) {
+        std::vector<std::string> names;
+        for (const auto& e : envs) names.push_back(e.first.Scalar());
+        throw ConfigError(fmt::format("{}.{}", key, env),
+                          fmt::format("'{}' is not an env of this sweep (its envs: {})", env,
+                                      fmt::join(names, ", ")),
+                          path, line_of(entry.first));
+      }
     }
   }
 
@@ -430,6 +484,31 @@ SweepPlan expand_sweep(const std::string& path, const SweepOptions& opt) {
     }
   }
   if (plan.jobs.empty()) throw ConfigError("", "the sweep selects no runs", path);
+  // No two runs of a plan in one folder (grid values that differ only where folder names cannot,
+  // 'a b' and 'a_b'), and no two runs of one config and seed under two names (1e-3 and 0.001).
+  std::map<std::string, const SweepJob*> by_dir;
+  std::map<std::string, std::pair<const SweepJob*, std::string>> by_config;
+  for (const SweepJob& job : plan.jobs) {
+    for (const SweepRun& r : job.runs) {
+      const auto [it, fresh] = by_dir.emplace(r.run_dir, &job);
+      if (!fresh) {
+        throw ConfigError(
+            "",
+            fmt::format("jobs {} and {} would both write {}", it->second->id, job.id, r.run_dir),
+            path);
+      }
+      const std::string key = fmt::format("{}\nseed {}", fingerprint(r.config), r.config.seed);
+      const auto [c, new_config] = by_config.emplace(key, std::pair{&job, r.run_dir});
+      if (!new_config) {
+        throw ConfigError(
+            "",
+            fmt::format("{} and {} are the same run (one config and seed); give each grid "
+                        "value once",
+                        c->second.second, r.run_dir),
+            path);
+      }
+    }
+  }
   // Longest first, so parallel slots finish together (longest-processing-time scheduling).
   std::stable_sort(plan.jobs.begin(), plan.jobs.end(), [](const SweepJob& a, const SweepJob& b) {
     return a.est_seconds > b.est_seconds;

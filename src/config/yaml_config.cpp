@@ -23,7 +23,18 @@ void check_known_keys(const YAML::Node& node, const std::string& prefix, const T
                          : src.error_at(node, prefix, "expected a mapping");
   }
   for (const auto& kv : node) {
-    const std::string path = join_path(prefix, kv.first.Scalar());
+    const std::string& name = kv.first.Scalar();
+    const std::string path = join_path(prefix, name);
+    if (name.find('.') != std::string::npos) {
+      // `dqn.learning_rate: 0.5` in a file is one key named "dqn.learning_rate", not the key
+      // learning_rate of section dqn: refused, or it would be silently ignored.
+      const auto dot = name.find('.');
+      throw src.error_at(
+          kv.first, path,
+          fmt::format("a key name in a file cannot contain '.': write it nested, as {}: {{{}: "
+                      "...}} (dotted paths are for --set and sweep files)",
+                      join_path(prefix, name.substr(0, dot)), name.substr(dot + 1)));
+    }
     if (find_config_key(path) != nullptr) continue;
     if (is_config_section(path)) {
       check_known_keys(kv.second, path, src);

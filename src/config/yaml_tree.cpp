@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include <fmt/format.h>
+#include <yaml-cpp/eventhandler.h>
 
 namespace chdqn {
 namespace fs = std::filesystem;
@@ -80,18 +81,93 @@ YAML::Node load_yaml_file(const std::string& path) {
   return parse_yaml(read_yaml_file(path), path);
 }
 
-YAML::Node parse_yaml(const std::string& text, const std::string& source) {
+namespace {
+
+// What parse_yaml refuses before yaml-cpp builds a tree: a control character (a NUL would cut
+// every message that quotes the text; a config is text), an alias (`*name`: a 658-byte file of
+// nested aliases expands to billions of nodes), a second document (`---`: yaml-cpp's Load reads
+// only the first, the rest would be ignored). Found with yaml-cpp's event parser, which sees an
+// alias as one event however much it would expand to.
+class RefusedYaml : public YAML::EventHandler {
+ public:
+  explicit RefusedYaml(std::string source) : source_(std::move(source)) {}
+  void OnDocumentStart(const YAML::Mark& mark) override {
+    if (++documents_ > 1) {
+      throw ConfigError("",
+                        "a second YAML document ('---'): a config or sweep file holds one "
+                        "document (the second would be ignored)",
+                        source_, mark.line + 1);
+    }
+  }
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnAlias(const YAML::Mark& mark, YAML::anchor_t) override {
+    throw ConfigError("",
+                      "a YAML alias (*name): aliases are not read in config and sweep files "
+                      "(they can expand without bound); write the value out",
+                      source_, mark.line + 1);
+  }
+  void OnScalar(const YAML::Mark&, const std::string&, YAML::anchor_t,
+                const std::string&) override {}
+  void OnSequenceStart(const YAML::Mark&, const std::string&, YAML::anchor_t,
+                       YAML::EmitterStyle::value) override {}
+  void OnSequenceEnd() override {}
+  void OnMapStart(const YAML::Mark&, const std::string&, YAML::anchor_t,
+                  YAML::EmitterStyle::value) override {}
+  void OnMapEnd() override {}
+
+ private:
+  std::string source_;
+  int documents_ = 0;
+};
+
+void check_text(const std::string& text, const std::string& source) {
+  int line = 1;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const auto ch = static_cast<unsigned char>(text[i]);
+    if (ch == '\n') ++line;
+    if ((ch < 0x20 && ch != '\n' && ch != '\t' && ch != '\r') || ch == 0x7f) {
+      throw ConfigError("",
+                        fmt::format("control character 0x{:02x} (byte {}): a config or sweep file "
+                                    "is text",
+                                    ch, i + 1),
+                        source, line);
+    }
+  }
+}
+
+}  // namespace
+
+namespace {
+
+// parse_yaml without the duplicate-key check (apply_set runs it with the key's path).
+YAML::Node load_yaml_text(const std::string& text, const std::string& source) {
   if (text.size() > kMaxYamlBytes) {
     throw ConfigError(
         "", fmt::format("{} bytes of YAML; at most {} are read", text.size(), kMaxYamlBytes),
         source);
   }
+  check_text(text, source);
   YAML::Node root;
   try {
+    {
+      std::istringstream in(text);
+      YAML::Parser parser(in);
+      RefusedYaml handler(source);
+      while (parser.HandleNextDocument(handler)) {
+      }
+    }
     root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw ConfigError("", fmt::format("malformed YAML: {}", e.msg), source, e.mark.line + 1);
   }
+  return root;
+}
+
+}  // namespace
+
+YAML::Node parse_yaml(const std::string& text, const std::string& source) {
+  YAML::Node root = load_yaml_text(text, source);
   check_unique_keys(root, source);
   return root;
 }
@@ -141,6 +217,31 @@ std::vector<std::string> split_key_path(const std::string& key_path) {
   return parts;
 }
 
+namespace {
+
+// Sets `name` of the mapping `node` to `value`, merging: a mapping given where a mapping is
+// (`--set 'dqn={gamma: 0.9}'`, a sweep's `{dqn: {gamma: 0.95}}`) sets each of its keys and
+// keeps the others, instead of replacing the section (which silently returned every other key
+// of it to its default). Every key set is appended to `keys` (for errors located at the
+// override).
+void merge_set(YAML::Node& node, const std::string& name, const YAML::Node& value,
+               const std::string& path, std::vector<std::string>& keys) {
+  const YAML::Node& read = node;  // const access never inserts
+  const YAML::Node current = read[name];
+  if (value.IsMap() && current && current.IsMap()) {
+    YAML::Node child = node[name];
+    for (const auto& kv : value) {
+      const std::string k = kv.first.Scalar();
+      merge_set(child, k, kv.second, path + "." + k, keys);
+    }
+    return;
+  }
+  node[name] = YAML::Clone(value);
+  keys.push_back(path);
+}
+
+}  // namespace
+
 void apply_set(YAML::Node& root, const KeyOverride& o, TreeSource& src) {
   const std::string& assignment = o.assignment;
   const auto eq = assignment.find('=');
@@ -159,15 +260,32 @@ void apply_set(YAML::Node& root, const KeyOverride& o, TreeSource& src) {
   }
   YAML::Node parsed;
   try {
-    parsed = YAML::Load(value);
-  } catch (const YAML::Exception& e) {
-    throw ConfigError(key, fmt::format("the value '{}' is not valid YAML: {}", value, e.msg),
+    parsed = load_yaml_text(value, o.file);
+  } catch (const ConfigError& e) {
+    if (e.problem().starts_with("a second YAML document")) {  // `{env}/x`: a mapping, then text
+      throw ConfigError(key,
+                        fmt::format("the value '{}' is not one YAML value; quote text that holds "
+                                    "braces or ': ' (--set '{}=\"{}\"')",
+                                    value, key, value),
+                        o.file, o.line);
+    }
+    throw ConfigError(key, fmt::format("the value '{}' is not usable: {}", value, e.problem()),
                       o.file, o.line);
   }
   try {
     check_unique_keys(parsed, o.file, key);
   } catch (const ConfigError& e) {
     throw ConfigError(e.key(), e.problem(), o.file, o.line);
+  }
+  if (is_config_section(key) && !parsed.IsMap()) {
+    // `--set dqn=null` would drop the file's whole dqn section, every key back to its default.
+    throw ConfigError(
+        key,
+        fmt::format("is a section, not a key: set one of its keys (--set "
+                    "{}.<key>=value) or give a mapping (--set '{}={{<key>: value}}'), "
+                    "got {}",
+                    key, key, describe_node(parsed)),
+        o.file, o.line);
   }
   if (!root || root.IsNull()) root = YAML::Node(YAML::NodeType::Map);
   const auto parts = split_key_path(key);
@@ -186,8 +304,9 @@ void apply_set(YAML::Node& root, const KeyOverride& o, TreeSource& src) {
     const std::string parent = parts.size() > 1 ? parts[parts.size() - 2] : "the top level";
     throw ConfigError(key, fmt::format("'{}' is not a mapping", parent), o.file, o.line);
   }
-  node[parts.back()] = parsed;
-  src.overrides.push_back({key, o.file, o.line});
+  std::vector<std::string> keys;
+  merge_set(node, parts.back(), parsed, key, keys);
+  for (const auto& k : keys) src.overrides.push_back({k, o.file, o.line});
 }
 
 YAML::Node find_node(const YAML::Node& root, const std::string& key_path) {

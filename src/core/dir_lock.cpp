@@ -56,10 +56,24 @@ std::optional<DirLock> DirLock::try_acquire(const fs::path& dir, std::string* ho
       throw std::runtime_error(
           fmt::format("{}: cannot create folder: {}", dir.string(), ec.message()));
     }
-    const int fd = ::open(file.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    // O_NOFOLLOW, and a regular file with one name: the pid is written into the lock file, so
+    // one that is a symbolic or hard link to another file would overwrite that file.
+    const int fd = ::open(file.c_str(), O_RDWR | O_CREAT | O_CLOEXEC | O_NOFOLLOW, 0644);
     if (fd < 0) {
+      const int err = errno;
+      if (err == ELOOP) {
+        throw std::runtime_error(fmt::format(
+            "{}: the lock file is a symbolic link; it must be a plain file (remove the link)",
+            file.string()));
+      }
       throw std::runtime_error(
-          fmt::format("{}: cannot open lock file: {}", file.string(), std::strerror(errno)));
+          fmt::format("{}: cannot open lock file: {}", file.string(), std::strerror(err)));
+    }
+    if (struct stat st{}; ::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode) || st.st_nlink > 1) {
+      ::close(fd);
+      throw std::runtime_error(fmt::format(
+          "{}: the lock file is not a plain file of its own ({}); remove it", file.string(),
+          S_ISREG(st.st_mode) ? "it has another name, a hard link" : "not a regular file"));
     }
     struct flock fl {};
     fl.l_type = F_WRLCK;

@@ -6,10 +6,11 @@
 namespace chdqn {
 namespace {
 std::atomic<int> g_signal{0};    // NOLINT: signal handlers can only reach static state
-struct sigaction g_previous[2];  // NOLINT: the actions install() replaced (SIGINT, SIGTERM)
+struct sigaction g_previous[3];  // NOLINT: the actions install() replaced (kSignals)
 bool g_installed = false;        // NOLINT
 extern "C" void on_signal(int sig) { g_signal.store(sig); }
-constexpr int kSignals[2] = {SIGINT, SIGTERM};
+// SIGHUP too: a closed terminal or ssh session stops a run the same way (checkpoint, exit 3).
+constexpr int kSignals[3] = {SIGINT, SIGTERM, SIGHUP};
 
 void set_mask(int how) {
   sigset_t set;
@@ -25,7 +26,7 @@ void StopRequest::install() {
     sa.sa_handler = on_signal;
     sigemptyset(&sa.sa_mask);
     sa.sa_flags = SA_RESTART;  // a signal does not fail a read or write in progress
-    for (int i = 0; i < 2; ++i) sigaction(kSignals[i], &sa, &g_previous[i]);
+    for (int i = 0; i < 3; ++i) sigaction(kSignals[i], &sa, &g_previous[i]);
     g_installed = true;
   }
   set_mask(SIG_UNBLOCK);
@@ -33,7 +34,7 @@ void StopRequest::install() {
 
 void StopRequest::uninstall() {
   if (g_installed) {
-    for (int i = 0; i < 2; ++i) sigaction(kSignals[i], &g_previous[i], nullptr);
+    for (int i = 0; i < 3; ++i) sigaction(kSignals[i], &g_previous[i], nullptr);
     g_installed = false;
   }
   set_mask(SIG_UNBLOCK);

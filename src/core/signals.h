@@ -1,8 +1,8 @@
-// StopRequest: SIGINT / SIGTERM set a flag that long loops poll at a safe point (the trainer
-// checkpoints and exits 3; Slurm preempts with SIGTERM). The flag is the one process-wide state
-// in the project, because a signal handler can reach nothing else.
+// StopRequest: SIGINT / SIGTERM / SIGHUP set a flag that long loops poll at a safe point (the
+// trainer checkpoints and exits 3; Slurm preempts with SIGTERM). The flag is the one process-wide
+// state in the project, because a signal handler can reach nothing else.
 //
-// The `chdqn` launcher (cli/launcher.cpp) starts the program with both signals blocked, so one
+// The `chdqn` launcher (cli/launcher.cpp) starts the program with the three signals blocked, so one
 // that arrives while LibTorch loads waits for install() instead of killing the process.
 #pragma once
 
@@ -10,8 +10,8 @@ namespace chdqn {
 
 class StopRequest {
  public:
-  // Installs handlers for SIGINT and SIGTERM and unblocks them: a signal that came before is
-  // delivered now and sets the flag. main() calls it first thing. Idempotent.
+  // Installs handlers for SIGINT, SIGTERM and SIGHUP and unblocks them: a signal that came before
+  // is delivered now and sets the flag. main() calls it first thing. Idempotent.
   static void install();
   // Back to the actions the process had before install(), for commands that never poll the
   // flag: a signal received meanwhile is raised again, so it ends the process as it would have

@@ -135,12 +135,41 @@ ConfigKey list(std::string path, Ref ref, std::size_t min_items, std::size_t max
   return k;
 }
 
-std::string non_empty(const std::string& s) { return s.empty() ? "must not be empty" : ""; }
+// A control character (a newline, a tab, a NUL, ...) in a path or name: it would break the
+// tab-separated plan.tsv, the one-line messages and the shell runners' parsing.
+std::string control_character_problem(const std::string& s) {
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const auto ch = static_cast<unsigned char>(s[i]);
+    if (ch < 0x20 || ch == 0x7f) {
+      return fmt::format("must not contain control characters (character {} is 0x{:02x})", i + 1,
+                         ch);
+    }
+  }
+  return "";
+}
 
+std::string path_text(const std::string& s) {
+  if (s.empty()) return "must not be empty";
+  return control_character_problem(s);
+}
+
+// A run folder under out_dir: relative, and every '/'-separated part a real folder name - not
+// empty, '.' or '..' - so it can never name out_dir itself or a folder outside it (--overwrite
+// empties the run folder).
 std::string relative_path(const std::string& s) {
   if (s.empty()) return "must not be empty";
-  if (s.front() == '/' || s.find("..") != std::string::npos) {
-    return "must be a relative path without '..'";
+  if (const std::string p = control_character_problem(s); !p.empty()) return p;
+  if (s.front() == '/') return "must be a relative path (a folder under out_dir), not absolute";
+  std::size_t start = 0;
+  while (start <= s.size()) {
+    const std::size_t end = std::min(s.find('/', start), s.size());
+    const std::string part = s.substr(start, end - start);
+    if (part.empty() || part == "." || part == "..") {
+      return fmt::format(
+          "must be a folder under out_dir: every '/'-separated part a folder name, not '{}'",
+          part.empty() ? "" : part);
+    }
+    start = end + 1;
   }
   return "";
 }
@@ -187,11 +216,12 @@ std::vector<ConfigKey> make_keys() {
   add(number(CHDQN_KEY(seed), I::at_least(0),
              "the one seed every random stream derives from (network init, env resets, "
              "exploration, replay sampling, evaluation)"));
-  add(text(CHDQN_KEY(run_name), relative_path,
-           "run folder under `out_dir`; `{env}` (short name: cartpole, ...), `{model}`, `{seed}` "
-           "are substituted; may contain `/`; no `..`")
+  add(text(
+          CHDQN_KEY(run_name), relative_path,
+          "run folder under `out_dir`; `{env}` (short name: cartpole, ...), `{model}`, `{seed}` "
+          "are substituted; may contain `/`; every part a folder name (no `.`, `..` or empty part)")
           .session());
-  add(text(CHDQN_KEY(out_dir), non_empty, "where run folders go").session());
+  add(text(CHDQN_KEY(out_dir), path_text, "where run folders go").session());
 
   add(text(CHDQN_KEY(network.model), label_text,
            "a label (run names, reports); unset, it is derived from the network, and a label "
@@ -292,8 +322,9 @@ std::vector<ConfigKey> make_keys() {
            "distinct values in [−2, 2]; default five evenly spaced"));
   add(number(CHDQN_KEY(score_window), I::at_least(1),
              "final score = mean return of the last `score_window` training episodes"));
-  add(number(CHDQN_KEY(threads), I::at_least(1),
-             "LibTorch and OpenBLAS threads (parallelism comes from running jobs in parallel)"));
+  add(number(CHDQN_KEY(threads), I::closed(1, 1024),
+             "LibTorch and OpenBLAS threads (parallelism comes from running jobs in parallel); "
+             "`chdqn train` refuses more than the cores it may run on"));
   return keys;
 }
 

@@ -4,8 +4,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <limits>
 #include <numeric>
+#include <string_view>
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -18,6 +20,54 @@ namespace chdqn {
 namespace fs = std::filesystem;
 
 namespace {
+
+std::size_t count_fields(std::string_view row) {
+  return static_cast<std::size_t>(std::count(row.begin(), row.end(), ',')) + 1;
+}
+
+// The problem with the first `bytes` bytes of a CSV file that a checkpoint says are its rows
+// ("" if none): resuming cuts the file there, so they must be exactly the header and whole rows
+// of the header's width, ending at a row's end; for curve.csv (`returns` given) one row per
+// episode of the checkpoint, numbered from 1, each with that episode's return. A file edited
+// since (a row made longer, say) would otherwise be cut mid-row and appended to.
+std::string csv_prefix_problem(const fs::path& file, int64_t bytes, std::string_view header,
+                               const std::vector<double>* returns) {
+  std::ifstream in(file, std::ios::binary);
+  std::string text(static_cast<std::size_t>(bytes), '\0');
+  if (!in.read(text.data(), bytes)) return "cannot be read";
+  if (bytes == 0) return returns != nullptr && !returns->empty() ? "is empty" : "";
+  if (!text.starts_with(std::string(header) + "\n")) return "does not begin with its header";
+  if (text.back() != '\n') {
+    return fmt::format("byte {} (where the checkpoint's rows end) is not the end of a row", bytes);
+  }
+  const std::size_t fields = count_fields(header);
+  std::size_t row = 0;
+  for (std::size_t pos = header.size() + 1; pos < text.size(); ++row) {
+    const std::size_t end = text.find('\n', pos);
+    const std::string_view line(text.data() + pos, end - pos);
+    pos = end + 1;
+    if (count_fields(line) != fields) {
+      return fmt::format("row {} has {} fields, not the header's {}", row + 1, count_fields(line),
+                         fields);
+    }
+    if (returns == nullptr) continue;
+    if (row >= returns->size()) break;
+    const auto comma1 = line.find(',');
+    const auto comma2 = line.find(',', comma1 + 1);
+    const auto comma3 = line.find(',', comma2 + 1);
+    const std::string_view episode = line.substr(0, comma1);
+    const std::string_view ret = line.substr(comma2 + 1, comma3 - comma2 - 1);
+    if (episode != std::to_string(row + 1) || ret != fmt::format("{}", (*returns)[row])) {
+      return fmt::format("row {} is not episode {} with the return {} the checkpoint recorded",
+                         row + 1, row + 1, (*returns)[row]);
+    }
+  }
+  if (returns != nullptr && row != returns->size()) {
+    return fmt::format("holds {} rows where the checkpoint recorded {} episodes", row,
+                       returns->size());
+  }
+  return "";
+}
 
 void remove_temporaries(const fs::path& dir) {
   std::error_code ec;
@@ -63,6 +113,16 @@ PopulationRun::PopulationRun(std::vector<PreparedMember> members,
             "{}: {} bytes, but its checkpoint holds {} (the file was cut or replaced); start over "
             "with --overwrite",
             (dir / file).string(), ec ? 0 : size, bytes));
+      }
+      const bool curve = std::string_view(file) == run_file::kCurve;
+      if (const std::string problem =
+              csv_prefix_problem(dir / file, bytes, curve ? kCurveHeader : kEvalHeader,
+                                 curve ? &m.history.returns : nullptr);
+          !problem.empty()) {
+        throw std::runtime_error(fmt::format(
+            "{}: {}: the file was edited or replaced since its checkpoint, so resuming would cut "
+            "it at byte {}; restore it, or start over with --overwrite",
+            (dir / file).string(), problem, bytes));
       }
     }
   }

@@ -4,11 +4,14 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <memory>
 #include <set>
+#include <string_view>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <spdlog/spdlog.h>
 
 #include "core/dir_lock.h"
@@ -71,6 +74,70 @@ void check_population(const std::vector<MemberSpec>& members) {
                         "population members must share their config (only the seed may differ)");
     }
   }
+}
+
+// The files chdqn writes in a run folder: all that --overwrite deletes. A folder that holds
+// anything else (another run's folder, a user's file) is not a run folder to empty.
+bool is_run_file(const fs::path& name) {
+  static const std::set<std::string> kNames = {
+      DirLock::kFileName, run_file::kConfig, run_file::kCurve, run_file::kEval,
+      run_file::kSummary, run_file::kModel,  kCheckpointFile,  kPreviousCheckpointFile};
+  return kNames.contains(name.string()) || name.extension() == ".tmp";
+}
+
+std::vector<std::string> foreign_entries(const fs::path& dir) {
+  std::vector<std::string> out;
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(dir, ec)) {
+    const bool file = entry.is_regular_file(ec) && !entry.is_symlink(ec);
+    if (!file || !is_run_file(entry.path().filename())) {
+      out.push_back(entry.path().filename().string() + (entry.is_directory(ec) ? "/" : ""));
+    }
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+// Why a folder with no usable checkpoint and no readable summary.json (status partial: a
+// readable one says how the run ended) may hold a finished run that --resume must not train
+// again ("" if nothing says so): its summary.json exists but cannot be read, it holds a
+// model.pt (written when a run ends), or its rows already reach the budget. A run killed
+// before its first checkpoint has none of these.
+std::string finished_without_summary(const MemberSpec& m, const fs::path& dir, RunStatus status) {
+  if (status != RunStatus::kPartial) return "";
+  std::error_code ec;
+  if (fs::exists(dir / run_file::kSummary, ec)) {
+    return fmt::format("its {} cannot be read", run_file::kSummary);
+  }
+  if (fs::exists(dir / run_file::kModel, ec)) {
+    return fmt::format("it has no {} but holds a {}, written when a run ends", run_file::kSummary,
+                       run_file::kModel);
+  }
+  // The episodes in curve.csv, and the furthest env step it or eval.csv (whose final greedy
+  // evaluation is written at the step a run ends) has reached.
+  int64_t episodes = 0;
+  int64_t furthest_step = 0;
+  for (const char* file : {run_file::kCurve, run_file::kEval}) {
+    std::ifstream in(dir / file, std::ios::binary);
+    std::string line;
+    for (bool header = true; std::getline(in, line); header = false) {
+      if (header || line.empty()) continue;
+      if (std::string_view(file) == run_file::kCurve) ++episodes;
+      const auto comma = line.find(',');
+      if (comma == std::string::npos) continue;
+      try {
+        furthest_step = std::max<int64_t>(furthest_step, std::stoll(line.substr(comma + 1)));
+      } catch (const std::exception&) {
+      }
+    }
+  }
+  const auto& budget = m.config.budget;
+  if ((budget.episodes > 0 && episodes >= budget.episodes) ||
+      (budget.steps > 0 && furthest_step >= budget.steps)) {
+    return fmt::format("its rows already reach the budget ({} episodes, env step {})", episodes,
+                       furthest_step);
+  }
+  return "";
 }
 
 bool has_run_files(const fs::path& dir) {
@@ -279,6 +346,17 @@ TrainResult train(const std::vector<MemberSpec>& members, const TrainOptions& op
             "over",
             dir.string(), to_string(status)));
       }
+      if (options.overwrite) {
+        if (const auto foreign = foreign_entries(dir); !foreign.empty()) {
+          throw BadInput(fmt::format(
+              "{} holds {} that chdqn did not write ({}{}); --overwrite empties only a run "
+              "folder: choose another run_name or out_dir, or move them away",
+              dir.string(), foreign.size() == 1 ? "an entry" : "entries",
+              fmt::join(foreign.begin(), foreign.begin() + std::min<std::size_t>(foreign.size(), 5),
+                        ", "),
+              foreign.size() > 5 ? fmt::format(", ... {} in all", foreign.size()) : ""));
+        }
+      }
       if (options.resume && is_done(status)) {
         total.members.push_back(MemberResult{.run_dir = dir.string(),
                                              .status = status,
@@ -290,6 +368,14 @@ TrainResult train(const std::vector<MemberSpec>& members, const TrainOptions& op
       if (options.resume) {
         p.checkpoints = usable_checkpoints(m, dir);
         if (p.checkpoints.empty() && has_run_files(dir)) {
+          // A run killed before its first checkpoint starts over; a finished run whose
+          // summary.json is lost or damaged is never trained again over its curve.
+          if (const std::string why = finished_without_summary(m, dir, status); !why.empty()) {
+            throw BadInput(fmt::format(
+                "{} has no checkpoint to resume from and looks finished: {}; --resume does not "
+                "train it again over its curve (restore its {}, or start over with --overwrite)",
+                dir.string(), why, run_file::kSummary));
+          }
           spdlog::warn("{} ({}) has no checkpoint to resume from: starting it over", dir.string(),
                        to_string(status));
         }
@@ -333,10 +419,11 @@ TrainResult train(const std::vector<MemberSpec>& members, const TrainOptions& op
   locks.keep();
 
   // ---- phase 2: write and train.
-  if (options.overwrite) {
+  if (options.overwrite) {  // only chdqn's files (phase 1 refused a folder with others)
     for (const auto& dir : locks.dirs()) {
       for (const auto& entry : fs::directory_iterator(dir)) {
-        if (entry.path().filename() != DirLock::kFileName) fs::remove_all(entry.path());
+        const fs::path name = entry.path().filename();
+        if (name != DirLock::kFileName && is_run_file(name)) fs::remove(entry.path());
       }
     }
   }
