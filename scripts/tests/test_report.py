@@ -88,21 +88,22 @@ def make_run(root, model, seed, level, status="completed", env="cartpole"):
     with open(os.path.join(d, "config.yaml"), "w") as f:
         f.write(CONFIG.format(seed=seed, model=model, basis="none" if model == "mlp" else "chebyshev"))
     returns = np.linspace(10, level, 50)
+    steps = np.cumsum(returns.astype(int))
     with open(os.path.join(d, "curve.csv"), "w") as f:
         f.write(CURVE_HEADER)
-        steps = 0
         for i, r in enumerate(returns):
-            steps += int(r)
             loss = "" if i < 3 else "0.5"
-            f.write(f"{i + 1},{steps},{r},{r},{int(r)},0.05,{loss},{loss},0,{i * 0.1:.3f}\n")
+            f.write(f"{i + 1},{steps[i]},{r},{r},{int(r)},0.05,{loss},{loss},0,{i * 0.1:.3f}\n")
     with open(os.path.join(d, "eval.csv"), "w") as f:
         f.write(EVAL_HEADER)
         for e in range(10, 51, 10):
-            f.write(f"{e},{steps},{level},0,{level},{level},5,1.0\n")
+            f.write(f"{e},{steps[e - 1]},{level},0,{level},{level},5,1.0\n")
+    # as chdqn writes it: best_avg and solved_at_episode null (50 episodes, a 100-episode window)
     summary = {"status": status, "final_score": float(np.mean(returns[-100:])), "final_eval": level,
-               "episodes": 50, "env_steps": steps, "wall_s": 12.0, "parameters": 4610 if model == "mlp" else 5634,
-               "solved_at_episode": None, "env": "CartPole-v1", "model": model, "seed": seed,
-               "best_avg": float(np.mean(returns)), "solve_threshold": 475.0}
+               "episodes": 50, "env_steps": int(steps[-1]), "wall_s": 12.0,
+               "parameters": 4610 if model == "mlp" else 5634, "solved_at_episode": None,
+               "env": "CartPole-v1", "model": model, "seed": seed, "best_avg": None,
+               "solve_threshold": 475.0}
     with open(os.path.join(d, "summary.json"), "w") as f:
         json.dump(summary, f)
     return d
@@ -363,19 +364,40 @@ def family_of(claim, measure="efficiency"):
     return {"f": {"title": "t", "measure": measure, "claims": {"c": dict(claim, text="claim")}}}
 
 
+def solve_at(d, episode, window=10):
+    """Makes the run folder `d` (make_run's) solve in training at `episode`, as chdqn would
+    record it with a `window`-episode solve window: returns of 500 from episode
+    episode - window + 1 on, the config's solve.window and the summary's numbers to match."""
+    returns = [float(line.split(",")[2]) for line in open(os.path.join(d, "curve.csv")).readlines()[1:]]
+    returns = [500.0 if i + 1 > episode - window else r for i, r in enumerate(returns)]
+
+    def row(line, r):
+        f = line.split(",")
+        f[2] = f[3] = str(r)
+        return ",".join(f)
+    rewrite(os.path.join(d, "curve.csv"),
+            lambda l: l[:1] + [row(x, r) for x, r in zip(l[1:], returns)])
+    rewrite(os.path.join(d, "config.yaml"),
+            lambda l: [x.replace("  window: 100", f"  window: {window}") for x in l])
+    path = os.path.join(d, "summary.json")
+    summary = json.load(open(path))
+    means = np.convolve(returns, np.ones(window), "valid") / window
+    summary.update(solve_window=window, solved_at_episode=episode, best_avg=float(means.max()),
+                   final_score=float(np.mean(returns[-100:])))
+    json.dump(summary, open(path, "w"))
+
+
 def test_solve_faster_claim_checks_the_stated_size(tmp_path):
     root = str(tmp_path / "s")
     os.makedirs(root)
     for seed in range(6):
         make_run(root, "mlp", seed, 100 + seed)
         d = make_run(root, "cheb4", seed, 300 + seed)
-        path = os.path.join(d, "summary.json")
-        summary = json.load(open(path))
-        summary["solved_at_episode"] = 30 + seed if seed < 5 else 45
-        json.dump(summary, open(path, "w"))
+        solve_at(d, 30 + seed if seed < 5 else 45)
         # cheb4's greedy evaluations reach the threshold at episode 20
         rewrite(os.path.join(d, "eval.csv"),
-                lambda l: l[:2] + [l[2].replace(f",{300 + seed},0,", ",480,0,")] + l[3:])
+                lambda l: l[:2] + [l[2].replace(f",{300 + seed},0,{300 + seed},{300 + seed},",
+                                                ",480,0,480,480,")] + l[3:])
     scores = report.sweep_scores(cells.load(root).groups())
     claim = {"env": "cartpole", "kind": "better", "x": "cheb4", "y": "mlp"}
     j = report.judge_families(family_of(claim), scores)["f"]["claims"]["c"]
