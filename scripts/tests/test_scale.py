@@ -142,6 +142,20 @@ def test_cache_is_reused_while_the_files_are_the_same(synth, tmp_path):
     assert moved.records[0].path.startswith(copy)
 
 
+def resummarise(run_dir):
+    """Rewrites summary.json's final_score, best_avg and solved_at_episode from curve.csv, as
+    chdqn computes them (a run whose curve changed, consistently)."""
+    path = os.path.join(run_dir, "summary.json")
+    s = json.load(open(path))
+    r = cr.parse_csv(open(os.path.join(run_dir, "curve.csv")).read(), "curve.csv")[0]["return"]
+    means = np.convolve(r, np.ones(s["solve_window"]), "valid") / s["solve_window"]
+    hit = np.flatnonzero(means >= s["solve_threshold"])
+    s.update(final_score=float(np.mean(r[-s["score_window"]:])), best_avg=float(means.max()),
+             solved_at_episode=int(hit[0]) + s["solve_window"] if hit.size else None)
+    with open(path, "w") as f:
+        json.dump(s, f)
+
+
 def test_cache_is_invalidated_by_any_change_to_a_cells_files(synth):
     cells.load(synth)
     curve = os.path.join(synth, "acrobot", "cheb8", "seed0", "curve.csv")
@@ -152,6 +166,7 @@ def test_cache_is_invalidated_by_any_change_to_a_cells_files(synth):
     row[2] = str(int(float(row[2])) + 1)            # the last return, one higher: same size or +1
     with open(curve, "w") as f:
         f.write("".join(lines[:-1]) + ",".join(row))
+    resummarise(os.path.dirname(curve))
     after = cells.load(synth)
     assert after.read == 1 and after.cached == 5       # that cell only
     old = {(r.env, r.model, r.seed): r for r in before.records}

@@ -19,17 +19,27 @@ def run(root, env, model, point, seed, evals, status="completed"):
     """A run folder whose greedy evaluation points have the means `evals`."""
     d = os.path.join(root, env, model, point, f"seed{seed}")
     os.makedirs(d)
+    gym_id = {"cartpole": "CartPole-v1", "mountaincar": "MountainCar-v0"}[env]
+    config = {"env": gym_id, "seed": seed, "network": {"model": model},
+              "budget": {"episodes": 0, "steps": 1000}, "solve": {"threshold": 475}}
+    for item in point.split(","):   # the grid point's values, as chdqn sweep sets them
+        key, _, value = item.partition("=")
+        *path, last = key.split(".")
+        node = config
+        for part in path:
+            node = node.setdefault(part, {})
+        node[last] = float(value)
     with open(os.path.join(d, "config.yaml"), "w") as f:
-        gym_id = {"cartpole": "CartPole-v1", "mountaincar": "MountainCar-v0"}[env]
-        f.write(f"env: {gym_id}\nseed: {seed}\nnetwork: {{model: {model}}}\n"
-                "budget: {episodes: 0, steps: 1000}\nsolve: {threshold: 475}\n")
+        json.dump(config, f)   # JSON is YAML
     with open(os.path.join(d, "curve.csv"), "w") as f:
         f.write(CURVE + "".join(f"{e},{10 * e},10,10,10,0.05,,,0,0.1\n" for e in range(1, 4)))
     with open(os.path.join(d, "eval.csv"), "w") as f:
         f.write(EVAL + "".join(f"{i},{100 * i},{v},0,{v},{v},20,0.1\n" for i, v in enumerate(evals, 1)))
     with open(os.path.join(d, "summary.json"), "w") as f:
         json.dump({"status": status, "episodes": 3, "final_eval": evals[-1] if evals else None,
-                   "solve_threshold": 475}, f)
+                   "solve_threshold": 475, "env": gym_id, "model": model, "seed": seed,
+                   "env_steps": 1000, "final_score": 10.0, "best_avg": None,
+                   "solved_at_episode": None, "wall_s": 1.0, "parameters": 100}, f)
 
 
 def test_picks_the_best_mean_and_breaks_ties_by_median_then_lower_rate(tmp_path):
