@@ -406,7 +406,7 @@ def write_run(root, sweep_dir, spec, model, seed, n_seeds, base_seed, weights):
         "env_steps": int(steps[-1]),
         "episodes": episodes,
         "feature_dim": feats,
-        "final_eval": final_eval if status == "completed" else None,
+        "final_eval": final_eval,   # the last evaluation, whatever the status (as chdqn)
         "final_score": float(np.mean(returns[-window:])),
         "gradient_updates": int(max(0, steps[-1] - 999)),
         "message": "non-finite loss" if status == "diverged" else "",
@@ -500,7 +500,7 @@ def write_run_v2(root, sweep_dir, spec, model, seed, n_seeds, base_seed, point, 
         "env_steps": budget,
         "episodes": episodes,
         "feature_dim": feats,
-        "final_eval": final_eval if status == "completed" else None,
+        "final_eval": final_eval,   # the last evaluation, whatever the status (as chdqn)
         "final_score": float(np.mean(returns[-window:])) if episodes else None,
         "gradient_updates": int(max(0, budget - 999)),
         "message": "non-finite loss" if status == "diverged" else "",
