@@ -89,16 +89,22 @@ class Sweep:
 
     def groups(self):
         """{env: {cell label: [records]}}, cells in first-seen order (as chdqn_results.group);
-        a label is the model, or "model@point" for each grid point of a tuning sweep."""
+        a label is the model, or "model@point" for each grid point of a tuning sweep. A run that
+        names no cell (unreadable, in a folder whose place says none) is in none: the report
+        lists it with the others it leaves out."""
         out = {}
         for r in self.records:
-            out.setdefault(r.env, {}).setdefault(r.model, []).append(r)
+            if r.env and r.model:
+                out.setdefault(r.env, {}).setdefault(r.model, []).append(r)
         return out
 
 
 # ------------------------------------------------------------------------------- per run
 def label_of(run, root):
-    """The cell label of a run: its model, with its grid point in a tuning sweep."""
+    """The cell label of a run: its model, with its grid point in a tuning sweep ("" for a run
+    that names no model)."""
+    if not run.model:
+        return ""
     return cr.cell_label(run.model, cr.grid_point(os.path.relpath(run.path, root)))
 
 
@@ -142,6 +148,9 @@ def _digest(files):
     h = hashlib.sha256()
     for name in cr.RUN_FILES:
         data = files[name]
+        if isinstance(data, cr.ReadFailure):   # never cached as readable
+            data = f"cannot be read: {data.text}".encode()
+            name = name + "!"
         h.update(b"%s %d\n" % (name.encode(), -1 if data is None else len(data)))
         if data is not None:
             h.update(data)
@@ -214,7 +223,8 @@ def _read_dir(task):
     # Parse: every run (no cache), or only the usable runs' curves (a cache without this window).
     out["parsed"] = True
     payload = json.loads(cached[1]) if cached is not None else None
-    runs = [cr.load_run(os.path.join(d, n), files=files[n], columns=COLUMNS) for n, _ in names]
+    runs = [cr.load_run(os.path.join(d, n), files=files[n], columns=COLUMNS,
+                        rel=os.path.relpath(os.path.join(d, n), root)) for n, _ in names]
     returns = {}
     for r in sorted(runs, key=_sort_key):
         if r.usable:
@@ -262,6 +272,17 @@ def _write_cache(cache_path, header, payload, out):
             pass
 
 
+def _payload(text):
+    """A directory's payload ({configs, runs, bands}) from its JSON text; None if damaged."""
+    try:
+        payload = json.loads(text)
+    except ValueError:
+        return None
+    ok = isinstance(payload, dict) and all(isinstance(payload.get(k), t) for k, t in
+                                           (("configs", list), ("runs", list), ("bands", dict)))
+    return payload if ok else None
+
+
 def _records(result, root):
     d = result["dir"]
     rel_dir = os.path.relpath(d, root)
@@ -303,8 +324,16 @@ def load(root, window=20, jobs=1, cache=True, warn=print):
     else:
         done = {i: _read_dir(tasks[i]) for i in order}
     results = [done[i] for i in range(len(tasks))]
-    for r in results:
-        r.update(json.loads(r.pop("payload")))
+    for i, r in enumerate(results):
+        payload = _payload(r.pop("payload"))
+        if payload is None:   # a damaged cache file: read the directory again, rewrite it
+            try:
+                os.remove(os.path.join(r["dir"], CACHE))
+            except OSError:
+                pass
+            r = results[i] = _read_dir(tasks[i])
+            payload = _payload(r.pop("payload"))
+        r.update(payload)
     errors = [r["cache_error"] for r in results if r["cache_error"]]
     if errors:
         warn(f"cells: cannot write {len(errors)} cache file(s), e.g. {errors[0]}")
@@ -342,7 +371,7 @@ def _cell_bands(records, results, window):
         elif len(dirs) == 1:
             out[cell] = by_dir[next(iter(dirs))].get(f"{r.env}/{r.model}")
         else:
-            runs = [cr.load_run(x.path) for x in records
+            runs = [cr.load_run(x.path, rel=x.rel) for x in records
                     if (x.env, x.model) == cell and x.usable]
             out[cell] = band([run.returns for run in runs], window)
     return out

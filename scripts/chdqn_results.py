@@ -9,12 +9,20 @@ dropping them.
 `read_run_files` reads the four files a report needs as bytes, once; `load_run` parses them
 (callers that also hash the bytes, scripts/cells.py, pass them in instead of reading twice).
 
-A run's status is the one chdqn wrote into summary.json ("completed", "diverged", ...), read,
-never re-derived; "missing" (planned in plan.tsv, no folder) and "partial" (a folder without
-summary.json) only name what is absent. On top of the status, `check_files` cross-checks a
-finished run's files against its summary: a curve.csv that is empty, header-only, cut mid-row
-or whose rows disagree with summary.json's episode count (and the same for eval.csv) makes
-the run `excluded`, with the reason; the report lists it and leaves it out of every statistic.
+A run's status is the one chdqn wrote into summary.json ("completed", "diverged",
+"interrupted", "failed"), read, never re-derived; "missing" (planned in plan.tsv, no folder)
+and "partial" (a folder without summary.json) only name what is absent, and "unreadable" a
+folder whose config.yaml or summary.json cannot be read as chdqn writes them (not UTF-8, not
+YAML / JSON, not a mapping, a key the report reads missing or of the wrong type, a status word
+chdqn never writes, no config.yaml beside a curve or summary). On top of the status,
+`check_files` is the one place that decides whether a run with files can be used: its folder's
+place (<env>/<model>/[<point>/]seed<k>), config.yaml and summary.json must name the same run (a
+run whose config was edited stays in its folder's cell, excluded, never moves to another);
+curve.csv and eval.csv must be readable and well formed, with one curve row per episode; and a
+finished run's numbers must be what its summary.json says (every return and greedy mean finite;
+final_score, best_avg, solved_at_episode and final_eval recomputed from the CSVs; a completed
+run within its budget and with greedy evaluations). A run that fails is `excluded` (or
+unreadable), with the reason; the report lists it by name and leaves it out of every statistic.
 
 YAML is read with python3-yaml (yaml.safe_load semantics, plus YAML 1.2 floats such as 1e-08,
 which chdqn writes and YAML 1.1 would read as a string).
@@ -120,6 +128,8 @@ def read_config(text):
         if len(_configs) > 256:
             _configs.clear()
         _configs[key] = read_yaml(text)
+    if not isinstance(_configs[key], dict):
+        return _configs[key]   # not a config (load_run says so)
     return dict(_configs[key], seed=int(m.group(1)))
 
 
@@ -186,12 +196,13 @@ class Run:
     env: str          # env label (cartpole, mountaincar, acrobot)
     model: str        # model label (mlp, cheb4, ...)
     seed: int
-    status: str       # summary.json's status; "missing" / "partial" when there is none
+    status: str       # summary.json's status; "missing" / "partial" when there is none;
+                      # "unreadable" when its config.yaml or summary.json cannot be read
     config: dict = field(default_factory=dict)
     summary: dict = field(default_factory=dict)
     curve: dict = field(default_factory=dict)
     evals: dict = field(default_factory=dict)
-    excluded: str = ""  # why a run chdqn calls finished is left out (its files disagree)
+    excluded: str = ""  # why the run is left out although it has files (check_files)
 
     @property
     def usable(self):
@@ -217,10 +228,25 @@ class Run:
 
 RUN_FILES = ("config.yaml", "summary.json", "curve.csv", "eval.csv")   # what reports read
 
+# The statuses chdqn writes into summary.json (src/dqn/run_status.cpp; "pending" and "partial"
+# name folders without one). A summary.json with any other word is unreadable.
+SUMMARY_STATUSES = ("completed", "diverged", "interrupted", "failed")
+DONE = ("completed", "diverged")
+
+
+class ReadFailure:
+    """A run file that exists but could not be read (read_run_files): the OS error's text."""
+
+    def __init__(self, error):
+        self.text = error.strerror or str(error)
+
+    def __repr__(self):
+        return f"ReadFailure({self.text!r})"
+
 
 def read_run_files(path, names=None):
-    """{file name: its bytes, or None if absent} for RUN_FILES in the run folder `path`
-    (`names`: the folder's listing, if the caller has it)."""
+    """{file name: its bytes, None if absent, or a ReadFailure} for RUN_FILES in the run folder
+    `path` (`names`: the folder's listing, if the caller has it)."""
     out = {}
     for name in RUN_FILES:
         if names is not None and name not in names:
@@ -231,27 +257,319 @@ def read_run_files(path, names=None):
                 out[name] = f.read()
         except FileNotFoundError:
             out[name] = None
+        except OSError as e:   # a permission, a symlink loop, a directory, an I/O error
+            out[name] = ReadFailure(e)
     return out
 
 
-def check_files(run, files=None, columns=None):
-    """Why the run's curve.csv / eval.csv cannot be trusted, or "" if they can.
+class Unreadable(ValueError):
+    """A run file that is not what chdqn writes; the message names the file and the problem."""
 
-    Only runs with a summary.json are read and checked (the others are not counted anyway):
-    the curve must have one row per episode, episodes 1..N in order, N = summary.json's
-    `episodes`; eval.csv must be well formed, end no later than the run, and have rows if
-    summary.json reports a final evaluation. Fills run.curve and run.evals. `files`: the
-    folder's `read_run_files` (read here if not given); `columns`: {file name: the columns
-    the caller reads} (parse_csv; default every column)."""
+
+def _text(files, name):
+    """The UTF-8 text of a run file, None if absent; Unreadable if it cannot be read or
+    decoded."""
+    data = files[name]
+    if isinstance(data, ReadFailure):
+        raise Unreadable(f"{name} cannot be read ({data.text})")
+    if data is None:
+        return None
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise Unreadable(f"{name} is not UTF-8 text (byte 0x{data[e.start]:02x} at offset "
+                         f"{e.start})") from None
+
+
+def _is_int(v):
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _is_number(v):
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _type_name(v):
+    return {dict: "a mapping", list: "a list", str: "text", bool: "a boolean",
+            type(None): "null"}.get(type(v), type(v).__name__)
+
+
+# summary.json's keys that the report reads or cross-checks, and what each must be (chdqn
+# writes every one of them: src/dqn/run_files.cpp). score_window and solve_window may be absent
+# (older runs): then the config's score_window and solve.window stand for them.
+_SUMMARY_KEYS = {
+    "status": (str, False), "env": (str, False), "model": (str, False), "seed": (int, False),
+    "episodes": (int, False), "wall_s": (float, False), "parameters": (int, False),
+    "final_score": (float, True), "final_eval": (float, True), "best_avg": (float, True),
+    "solved_at_episode": (int, True), "solve_threshold": (float, False),
+}
+_SUMMARY_OPTIONAL = {"score_window": int, "solve_window": int, "env_steps": int}
+
+
+def _check_summary(s):
+    """Unreadable unless summary.json's object has every key of _SUMMARY_KEYS, of its type
+    (null only where chdqn writes null), finite numbers and a status chdqn writes."""
+    if not isinstance(s, dict):
+        raise Unreadable(f"summary.json is {_type_name(s)}, not an object")
+    for key, (kind, nullable) in _SUMMARY_KEYS.items():
+        if key not in s:
+            raise Unreadable(f"summary.json has no {key!r}")
+        _check_value(s, key, kind, nullable)
+    for key, kind in _SUMMARY_OPTIONAL.items():
+        if key in s:
+            _check_value(s, key, kind, False)
+    if s["status"] not in SUMMARY_STATUSES:
+        raise Unreadable(f"summary.json's status {s['status']!r} is not one chdqn writes "
+                         f"({', '.join(SUMMARY_STATUSES)})")
+    for key in ("episodes", "parameters", "seed", "env_steps"):
+        if key in s and s[key] < 0:
+            raise Unreadable(f"summary.json's {key} is {s[key]}, below 0")
+    for key in ("score_window", "solve_window"):
+        if key in s and s[key] < 1:
+            raise Unreadable(f"summary.json's {key} is {s[key]}, below 1")
+
+
+def _check_value(s, key, kind, nullable):
+    v = s[key]
+    if v is None and nullable:
+        return
+    ok = {str: lambda x: isinstance(x, str), int: _is_int, float: _is_number}[kind](v)
+    if ok and kind is float and not math.isfinite(v):
+        ok = False
+    if not ok:
+        want = {str: "text", int: "an integer", float: "a finite number"}[kind]
+        raise Unreadable(f"summary.json's {key} is {v!r}, not {want}" + (" or null" if nullable
+                                                                          else ""))
+
+
+def _check_config(c):
+    """Unreadable unless config.yaml is a mapping with the identity (env, seed, network.model)
+    and the values the report reads, of their types."""
+    if not isinstance(c, dict):
+        raise Unreadable(f"config.yaml is {_type_name(c)}, not a mapping")
+    if not isinstance(c.get("env"), str):
+        raise Unreadable(f"config.yaml's env is {c.get('env')!r}, not an env id")
+    if not _is_int(c.get("seed")) or c["seed"] < 0:
+        raise Unreadable(f"config.yaml's seed is {c.get('seed')!r}, not a seed")
+    network = c.get("network")
+    if not isinstance(network, dict) or not isinstance(network.get("model"), str):
+        raise Unreadable("config.yaml has no network.model")
+    for section, key, check, want in (
+            ("budget", "episodes", _is_int, "an integer"), ("budget", "steps", _is_int, "an integer"),
+            ("evaluation", "episodes", _is_int, "an integer"),
+            ("evaluation", "every_steps", _is_int, "an integer"),
+            ("solve", "threshold", _is_number, "a number"),
+            ("solve", "window", _is_int, "an integer")):
+        block = c.get(section)
+        if block is None:
+            continue
+        if not isinstance(block, dict):
+            raise Unreadable(f"config.yaml's {section} is {_type_name(block)}, not a mapping")
+        if key in block and not check(block[key]):
+            raise Unreadable(f"config.yaml's {section}.{key} is {block[key]!r}, not {want}")
+    if "score_window" in c and not _is_int(c["score_window"]):
+        raise Unreadable(f"config.yaml's score_window is {c['score_window']!r}, not an integer")
+
+
+_SEED_DIR = re.compile(r"^seed(\d+)$")
+_FLAT_RUN = re.compile(r"^(.+)__(.+)__seed(\d+)$")   # chdqn's default run_name
+
+
+def place_of(rel):
+    """(env, model, grid point, seed) that a run folder's place under the sweep root says:
+    <env>/<model>/[<point>/]seed<k> (chdqn sweep's run_name) or <env>__<model>__seed<k>
+    (chdqn train's default); None for any other place."""
+    parts = os.path.normpath(rel).split(os.sep)
+    m = _SEED_DIR.match(parts[-1])
+    if m and (len(parts) == 3 or (len(parts) == 4 and "=" in parts[2])):
+        return parts[0], parts[1], parts[2] if len(parts) == 4 else "", int(m.group(1))
+    m = _FLAT_RUN.match(parts[0]) if len(parts) == 1 else None
+    if m:
+        return m.group(1), m.group(2), "", int(m.group(3))
+    return None
+
+
+def _folder_safe(text):
+    """What chdqn sweep makes of a grid point's text in a folder name (src/config/sweep.cpp)."""
+    return re.sub(r"[/ \[\],{}]", "_", text)
+
+
+def _point_disagrees(config, point):
+    """The first key=value of a grid point that the config does not hold, as text; "" if none.
+    Numbers compare as numbers; lists and mappings (made folder-safe by chdqn) are not checked."""
+    for item in point.split(","):
+        key, _, want = item.partition("=")
+        value = config
+        for part in key.split("."):
+            value = value.get(part) if isinstance(value, dict) else None
+        if isinstance(value, (list, dict)):
+            continue
+        if _is_number(value):
+            try:
+                same = float(want) == float(value)
+            except ValueError:
+                same = False
+        elif isinstance(value, bool):
+            same = want == str(value).lower()
+        else:
+            same = value is not None and _folder_safe(str(value)) == want
+        if not same:
+            return f"{key}={want} (config.yaml: {value!r})"
+    return ""
+
+
+def _identity(run, rel):
+    """Why the run's folder, config.yaml and summary.json do not name the same run, or "".
+    Sets run.env, run.model, run.seed from the folder's place when it has one, so that a run
+    whose config.yaml was edited stays in its folder's cell (excluded there), never moves."""
+    c, s = run.config, run.summary
+    env, model, seed = env_label(c["env"]), c["network"]["model"], c["seed"]
+    if s and (s["env"], s["model"], s["seed"]) != (c["env"], model, seed):
+        return (f"summary.json is {s['env']} {s['model']} seed {s['seed']}, its config.yaml "
+                f"{c['env']} {model} seed {seed}")
+    if rel is None:
+        return ""
+    place = place_of(rel)
+    if place is None:
+        return (f"its folder is not <env>/<model>/[<point>/]seed<k> under the sweep, so its "
+                f"config.yaml ({env}/{model}/seed{seed}) cannot be checked against it")
+    run.env, run.model, run.seed = place[0], place[1], place[3]
+    if (env, model, seed) != (place[0], place[1], place[3]):
+        return (f"its folder says {place[0]}/{place[1]}/seed{place[3]}, its config.yaml "
+                f"{env}/{model}/seed{seed} (left in its folder's cell, not moved)")
+    wrong = _point_disagrees(c, place[2]) if place[2] else ""
+    if wrong:
+        return f"its folder's grid point says {wrong}"
+    return ""
+
+
+def _close(a, b):
+    """chdqn's own number and ours, computed in another order: equal to 1e-9 relative."""
+    return abs(a - b) <= 1e-9 * max(1.0, abs(a), abs(b))
+
+
+def _check_numbers(run, ep):
+    """Why the numbers of a finished run's curve.csv and eval.csv disagree with its
+    summary.json, or "" (chdqn computes final_score, best_avg, solved_at_episode from the same
+    returns and final_eval is its last evaluation: src/dqn/run.cpp)."""
+    s, c = run.summary, run.config
+    returns = run.curve["return"]
+    bad = np.flatnonzero(~np.isfinite(returns))
+    if bad.size:
+        return f"curve.csv line {int(bad[0]) + 2}: return is {returns[bad[0]]:g}"
+    window = s.get("score_window") or c.get("score_window") or 100
+    tail = float(np.mean(returns[-window:])) if returns.size else None
+    if (tail is None) != (s["final_score"] is None) or (tail is not None
+                                                        and not _close(tail, s["final_score"])):
+        return (f"summary.json's final_score is {s['final_score']}, the mean of curve.csv's "
+                f"last {window} returns {tail}")
+    solve_window = s.get("solve_window") or (c.get("solve") or {}).get("window") or 100
+    avgs = (np.convolve(returns, np.ones(solve_window), "valid") / solve_window
+            if returns.size >= solve_window else np.array([]))
+    best = float(avgs.max()) if avgs.size else None
+    if (best is None) != (s["best_avg"] is None) or (best is not None
+                                                     and not _close(best, s["best_avg"])):
+        return (f"summary.json's best_avg is {s['best_avg']}, curve.csv's best {solve_window}-"
+                f"episode mean {best}")
+    th, at = s["solve_threshold"], s["solved_at_episode"]
+    tol = 1e-9 * max(1.0, abs(th))
+    reached = np.flatnonzero(avgs >= th - tol) + solve_window   # episodes, within rounding
+    surely = np.flatnonzero(avgs >= th + tol) + solve_window
+    if at is None:   # never: no window mean above the threshold
+        ok = surely.size == 0
+    else:            # at `at`, and at no episode before it beyond rounding
+        ok = at in reached and (surely.size == 0 or surely[0] >= at)
+    if not ok:
+        mine = int(reached[0]) if reached.size else None
+        return (f"summary.json's solved_at_episode is {at}, curve.csv's {solve_window}-episode "
+                f"mean first reaches {th:g} at episode {mine}")
+    threshold = (c.get("solve") or {}).get("threshold")
+    if threshold is not None and float(threshold) != float(th):
+        return f"summary.json's solve_threshold is {th:g}, config.yaml's solve.threshold {threshold:g}"
+    budget = c.get("budget") or {}
+    if run.status == "completed" and budget.get("episodes"):
+        if ep.size > budget["episodes"] or (not budget.get("steps") and ep.size != budget["episodes"]):
+            return (f"completed with {ep.size} episodes, config.yaml's budget.episodes is "
+                    f"{budget['episodes']}")
+    return ""
+
+
+def _check_evals(run):
+    """Why a finished run's eval.csv cannot be trusted, or "": finite numbers, strictly
+    increasing env steps, each mean within its row's min and max, the last mean summary.json's
+    final_eval; rows for every completed run (chdqn's final evaluation: the greedy metrics,
+    the primary one among them, need them)."""
+    s, e = run.summary, run.evals
+    if not e:
+        if run.status == "completed":
+            return ("completed, but eval.csv has no rows: the greedy metrics (the primary one "
+                    "among them) cannot be computed")
+        return ""
+    for col in ("episode", "env_steps", "eval_mean"):
+        if col not in e:
+            return f"eval.csv has no {col} column"
+        bad = np.flatnonzero(~np.isfinite(e[col]))
+        if bad.size:
+            return f"eval.csv line {int(bad[0]) + 2}: {col} is {e[col][bad[0]]:g}"
+    steps = e["env_steps"]
+    back = np.flatnonzero(np.diff(steps) <= 0)
+    if back.size:
+        i = int(back[0]) + 1
+        return (f"eval.csv line {i + 2}: env step {steps[i]:g}, not after line {i + 1}'s "
+                f"{steps[i - 1]:g}")
+    if "env_steps" in s and steps[-1] > s["env_steps"]:
+        return f"eval.csv's last row is at env step {steps[-1]:g}, after the run's {s['env_steps']}"
+    if "eval_min" in e and "eval_max" in e:
+        mean, lo, hi = e["eval_mean"], e["eval_min"], e["eval_max"]
+        tol = 1e-9 * np.maximum(1.0, np.abs(mean))
+        with np.errstate(invalid="ignore"):
+            outside = np.flatnonzero(~((mean >= lo - tol) & (mean <= hi + tol)))
+        if outside.size:
+            i = int(outside[0])
+            return (f"eval.csv line {i + 2}: eval_mean {mean[i]:g} outside its eval_min "
+                    f"{lo[i]:g} and eval_max {hi[i]:g}")
+    if s["final_eval"] is None:
+        return f"summary.json's final_eval is null, eval.csv has {steps.size} rows"
+    if not _close(float(e["eval_mean"][-1]), s["final_eval"]):
+        return (f"summary.json's final_eval is {s['final_eval']}, eval.csv's last eval_mean "
+                f"{e['eval_mean'][-1]:g}")
+    return ""
+
+
+def check_files(run, files=None, columns=None, rel=None):
+    """Why the run cannot be used although it has files, or "" if it can: the one place that
+    decides (the report lists every such run with this reason and leaves it out of every
+    statistic, figure and table).
+
+    Checked, for runs with a config.yaml and a summary.json (the others are not counted
+    anyway): that the folder (its place `rel` under the sweep root: <env>/<model>/[<point>/]
+    seed<k>), config.yaml and summary.json name the same run; that curve.csv has one row per
+    episode, episodes 1..N in order, N = summary.json's `episodes`; that eval.csv is well
+    formed and ends no later than the run. For completed and diverged runs also: every return
+    and evaluation finite, and summary.json's final_score, best_avg, solved_at_episode and
+    final_eval what the CSVs give (`_check_numbers`, `_check_evals`), a completed run within its
+    budget. Fills run.curve and run.evals. `files`: the folder's `read_run_files` (read here if
+    not given); `columns`: {file name: the columns the caller reads} (parse_csv; default every
+    column). Unreadable (the caller marks the run "unreadable") if a file cannot be read as
+    text, or config.yaml / summary.json not as chdqn writes them."""
+    files = read_run_files(run.path) if files is None else files
+    if not run.config:
+        return ""
+    wrong = _identity(run, rel)
+    if wrong:   # neither file can be trusted to describe this folder's run
+        run.config, run.summary = {}, {}
+        return wrong
     if not run.summary:
         return ""
-    files = read_run_files(run.path) if files is None else files
-    episodes = run.summary.get("episodes")
-    if files["curve.csv"] is None:
-        return "no curve.csv"
+    episodes = run.summary["episodes"]
     columns = columns or {}
-    run.curve, problem = parse_csv(files["curve.csv"].decode("utf-8"), "curve.csv",
-                                   columns.get("curve.csv"))
+    try:   # a curve or evaluation that cannot be read: excluded (chdqn's status is known)
+        text, evals = _text(files, "curve.csv"), _text(files, "eval.csv")
+    except Unreadable as e:
+        return str(e)
+    if text is None:
+        return "no curve.csv"
+    run.curve, problem = parse_csv(text, "curve.csv", columns.get("curve.csv"))
     if problem:
         return problem
     ep = run.curve.get("episode")
@@ -260,44 +578,70 @@ def check_files(run, files=None, columns=None):
     if not np.array_equal(ep, np.arange(1, ep.size + 1)):
         bad = int(np.flatnonzero(ep != np.arange(1, ep.size + 1))[0])
         return f"curve.csv episodes are not 1..{ep.size} (line {bad + 2} says {ep[bad]:g})"
-    if episodes is not None and ep.size != int(episodes):
+    if ep.size != episodes:
         return (f"curve.csv has {ep.size} rows (last episode {int(ep[-1])}), summary.json says "
                 f"episodes = {episodes}")
-    text = "" if files["eval.csv"] is None else files["eval.csv"].decode("utf-8")
+    text = evals or ""
     if text.count("\n") <= 1 and text.endswith("\n") or text == "":   # no evaluation rows
-        if run.summary.get("final_eval") is not None:
+        if run.summary["final_eval"] is not None:
             return "summary.json has a final evaluation, eval.csv has no rows"
+    else:
+        run.evals, problem = parse_csv(text, "eval.csv", columns.get("eval.csv"))
+        if problem:
+            return problem
+        last = run.evals.get("episode", np.array([math.nan]))[-1]
+        if not last <= episodes:
+            return f"eval.csv's last row is episode {last:g}, after the run's {episodes}"
+    if run.status not in DONE:
         return ""
-    run.evals, problem = parse_csv(text, "eval.csv", columns.get("eval.csv"))
-    if problem:
-        return problem
-    last = run.evals.get("episode", np.array([math.nan]))[-1]
-    if episodes is not None and not last <= int(episodes):
-        return f"eval.csv's last row is episode {last:g}, after the run's {episodes}"
-    return ""
+    return _check_numbers(run, ep) or _check_evals(run)
 
 
-def load_run(path, env=None, model=None, seed=None, files=None, columns=None):
+def load_run(path, env=None, model=None, seed=None, files=None, columns=None, rel=None):
     """The Run of one folder; `files`: its `read_run_files`, if already read; `columns`: as
-    check_files."""
+    check_files; `rel`: the folder's place under the sweep root (check_files checks it against
+    config.yaml; None: not checked). A run whose config.yaml or summary.json cannot be read is
+    "unreadable", its place (if it has one) naming it and `excluded` saying why."""
     run = Run(path=path, env=env or "", model=model or "", seed=-1 if seed is None else seed,
               status="missing")
+    place = place_of(rel) if rel is not None else None
+    if place is not None:
+        run.env, run.model, run.seed = place[0], place[1], place[3]
     files = read_run_files(path) if files is None else files
-    if files["config.yaml"] is not None:
-        run.config = read_config(files["config.yaml"].decode("utf-8"))
-        run.env = env_label(run.config.get("env")) if run.config.get("env") else run.env
-        run.model = str(run.config.get("network", {}).get("model", run.model))
-        run.seed = int(run.config.get("seed", run.seed))
-        run.status = "partial"
-    if files["summary.json"] is not None:
-        try:
-            run.summary = json.loads(files["summary.json"].decode("utf-8"))
-            run.status = str(run.summary.get("status", "partial"))
-        except ValueError as e:
-            run.summary = {}
-            run.excluded = f"summary.json unreadable ({e.__class__.__name__})"
-    run.excluded = run.excluded or check_files(run, files, columns)
+    try:
+        text = _text(files, "config.yaml")
+        if text is None and any(files[n] is not None for n in RUN_FILES):
+            raise Unreadable("no config.yaml")
+        if text is not None:
+            try:
+                config = read_config(text)
+            except yaml.YAMLError as e:
+                raise Unreadable(f"config.yaml is not YAML ({_one_line(e)})") from None
+            _check_config(config)
+            run.config = config
+            run.env, run.model, run.seed = (env_label(config["env"]),
+                                            config["network"]["model"], config["seed"])
+            run.status = "partial"
+        text = _text(files, "summary.json")
+        if text is not None:
+            try:
+                summary = json.loads(text)
+            except ValueError as e:
+                raise Unreadable(f"summary.json is not JSON ({e})") from None
+            _check_summary(summary)
+            run.summary = summary
+            run.status = summary["status"]
+        run.excluded = check_files(run, files, columns, rel)
+    except Unreadable as e:
+        run.status, run.excluded = "unreadable", str(e)
+        run.config, run.summary, run.curve, run.evals = {}, {}, {}, {}
+    if place is not None:   # agrees with config.yaml, or the run is excluded for it
+        run.env, run.model, run.seed = place[0], place[1], place[3]
     return run
+
+
+def _one_line(e):
+    return " ".join(str(e).split())
 
 
 # Statuses of a run that has not finished for good: rerunning the sweep continues or redoes it
@@ -321,8 +665,32 @@ def split_run_dirs(text):
     return out
 
 
-class PlanError(ValueError):
+class InputError(ValueError):
+    """An input of a whole report (not of one run) that cannot be read: the message names the
+    file (and line); the report stops with exit 2."""
+
+
+class PlanError(InputError):
     """A plan.tsv that cannot be read (the message names the file and line)."""
+
+
+def read_input_yaml(path):
+    """A YAML file that a report reads as a whole (a claims file, the paper's numbers, the
+    claims index): its mapping, or InputError naming the file."""
+    try:
+        with open(path, "rb") as f:
+            data = f.read()
+        data = read_yaml(data.decode("utf-8"))
+    except OSError as e:
+        raise InputError(f"{path}: cannot be read ({e.strerror or e})") from None
+    except UnicodeDecodeError as e:
+        raise InputError(f"{path}: not UTF-8 text (byte 0x{data[e.start]:02x} at offset "
+                         f"{e.start})") from None
+    except yaml.YAMLError as e:
+        raise InputError(f"{path}: not YAML ({_one_line(e)})") from None
+    if not isinstance(data, dict):
+        raise InputError(f"{path}: {_type_name(data)}, not a mapping")
+    return data
 
 
 def plan_jobs(root):
@@ -332,8 +700,15 @@ def plan_jobs(root):
     plan = os.path.join(root, "plan.tsv")
     if not os.path.exists(plan):
         return []
-    with open(plan, encoding="utf-8") as f:
-        lines = f.read().splitlines()
+    try:
+        with open(plan, "rb") as f:
+            data = f.read()
+        lines = data.decode("utf-8").splitlines()
+    except OSError as e:
+        raise PlanError(f"{plan}: cannot be read ({e.strerror or e})") from None
+    except UnicodeDecodeError as e:
+        raise PlanError(f"{plan}: not UTF-8 text (byte 0x{data[e.start]:02x} at offset "
+                        f"{e.start})") from None
     plan_root = None
     rows = []
     for n, line in enumerate(lines, start=1):
@@ -345,10 +720,14 @@ def plan_jobs(root):
     if not rows:
         return []
     header, out = rows[0][1], []
+    if "run_dirs" not in header:
+        raise PlanError(f"{plan}: line {rows[0][0]}: no run_dirs column (the header is "
+                        f"{' '.join(header)!r})")
     for n, r in rows[1:]:
         if len(r) != len(header):
             raise PlanError(f"{plan}: line {n}: {len(r)} columns, the header has {len(header)}")
         d = dict(zip(header, r))
+        d["_where"] = f"{plan}: line {n}"
         d["run_dirs"] = [os.path.join(root, os.path.relpath(p, plan_root) if plan_root else p)
                          for p in split_run_dirs(d["run_dirs"])]
         out.append(d)
@@ -356,19 +735,31 @@ def plan_jobs(root):
 
 
 def _expected_runs(root):
-    """Run folders the sweep planned (root/plan.tsv), as (path under `root`, env, model, seed)."""
-    return [(run_dir, d["env"], d["model"], int(seed))
-            for d in plan_jobs(root)
-            for seed, run_dir in zip(d["seeds"].split(","), d["run_dirs"])]
+    """Run folders the sweep planned (root/plan.tsv), as (path under `root`, env, model, seed).
+    PlanError on a job line without env, model or seeds, or with a seed that is not a number."""
+    out = []
+    for d in plan_jobs(root):
+        for key in ("env", "model", "seeds"):
+            if key not in d:
+                raise PlanError(f"{d['_where']}: no {key} column")
+        seeds = d["seeds"].split(",")
+        if not all(s.isdigit() for s in seeds) or len(seeds) != len(d["run_dirs"]):
+            raise PlanError(f"{d['_where']}: seeds {d['seeds']!r} are not one seed (a number) "
+                            f"per run folder ({len(d['run_dirs'])})")
+        out += [(run_dir, d["env"], d["model"], int(seed))
+                for seed, run_dir in zip(seeds, d["run_dirs"])]
+    return out
 
 
 def run_folders(root):
-    """[(run folder, its file names)] under `root`: folders with a config.yaml and a curve.csv
-    or summary.json, in walk order (sorted), outside report/, logs/ and slurm/ folders."""
+    """[(run folder, its file names)] under `root`: folders with a curve.csv or summary.json
+    (a config.yaml alone is a run that has not started; without a config.yaml a folder with
+    either is "unreadable", load_run), in walk order (sorted), outside report/, logs/ and slurm/
+    folders."""
     out = []
     for dirpath, dirnames, filenames in os.walk(root):
         dirnames[:] = sorted(d for d in dirnames if d not in ("report", "logs", "slurm"))
-        if "config.yaml" in filenames and ("curve.csv" in filenames or "summary.json" in filenames):
+        if "curve.csv" in filenames or "summary.json" in filenames:
             out.append((dirpath, set(filenames)))
     return out
 
@@ -388,7 +779,8 @@ def load_sweep(root):
     """Every run under `root` (folders with a config.yaml) plus planned runs that do not exist."""
     runs, seen = [], set()
     for dirpath, names in run_folders(root):
-        runs.append(load_run(dirpath, files=read_run_files(dirpath, names)))
+        runs.append(load_run(dirpath, files=read_run_files(dirpath, names),
+                             rel=os.path.relpath(dirpath, root)))
         seen.add(os.path.abspath(dirpath))
     for run_dir, env, model, seed in _expected_runs(root):
         if os.path.abspath(run_dir) not in seen:

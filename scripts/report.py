@@ -44,10 +44,14 @@ its environments are reported apart, "not used to form hypotheses"; the family `
 `reward_shaping: potential`) is judged on potential-shaped runs only, every other family never
 on them. The paper's own numbers (final scores, Table 2) come from --numbers
 (experiments/paper_results.yaml), whichever claims file is judged.
-Runs that are missing, unfinished, diverged or whose files disagree with their summary.json
-(excluded) are listed with the reason, never silently dropped; tables and intervals use the
-completed, consistent runs and say how many; the claims' tests also count each diverged run, as
-its model's worst score (docs/protocol.md, Amendments).
+Runs that are missing, unfinished, diverged, whose files disagree with their summary.json or
+with their folder's place in the sweep (excluded), or whose config.yaml or summary.json cannot
+be read (unreadable) are listed by name with the reason, never silently dropped or moved to
+another cell (scripts/chdqn_results.py `check_files` decides, in one place); tables and
+intervals use the completed, consistent runs and say how many (every n is the number of values
+behind the numbers beside it); the claims' tests also count each diverged run, as its model's
+worst score (docs/protocol.md, Amendments). A plan.tsv, claims or numbers file that cannot be
+read stops the report with exit 2 and one line naming the file (and line).
 
 At scale (docs/performance.md, "Report at scale"): the run folders are read once, in parallel
 (--jobs, default: the cores from 500 runs on), into per-run records and per-cell curve bands that are cached in
@@ -162,6 +166,14 @@ def usable(runs):
     return [r for r in runs if r.usable]
 
 
+def left_out(record):
+    """How the report names a run left out for its files: "unreadable" (its config.yaml or
+    summary.json cannot be read) or "excluded" (its files disagree); "" for any other run."""
+    if not record.excluded:
+        return ""
+    return "unreadable" if record.status == "unreadable" else "excluded"
+
+
 def p_name(sizes):
     """The p-value column's name for comparisons of these (n, m) sample sizes (stats.p_value:
     exact up to stats.EXACT_MAX runs per side, the normal approximation beyond)."""
@@ -212,7 +224,7 @@ def cell_stats(runs, scores, base):
     out = {
         "n": len(done),
         "n_planned": len(runs),
-        "not_counted": {r.seed: (f"excluded: {r.excluded}" if r.excluded else r.status)
+        "not_counted": {r.seed: (f"{left_out(r)}: {r.excluded}" if r.excluded else r.status)
                         for r in runs if not r.usable},
         "wall_s": float(np.mean([r.summary.get("wall_s", math.nan) for r in done])) if done else math.nan,
         "parameters": next((int(r.summary["parameters"]) for r in done
@@ -556,9 +568,9 @@ def env_table(env, models, st, out_dir):
     for m in model_order(models):
         plain = {}   # status -> seeds, listed as runs of consecutive seeds
         for seed, status in sorted(st[m]["not_counted"].items()):
-            if status.startswith("excluded: "):
-                dropped.append(f"- {m} seed {seed}: **excluded**: {status[10:]} (not in the "
-                               f"statistics)")
+            word, _, why = status.partition(": ")
+            if why and word in ("excluded", "unreadable"):
+                dropped.append(f"- {m} seed {seed}: **{word}**: {why} (not in the statistics)")
             else:
                 plain.setdefault(status, []).append(seed)
         for status, seeds in plain.items():
@@ -1186,7 +1198,7 @@ def paper_numbers(claims, numbers_path):
     """What the paper reports (its final scores per env, its Table 2 parameter counts), set
     beside ours: the numbers file's (experiments/paper_results.yaml), overlaid by any the claims
     file gives itself. A claims file such as experiments/protocol_v2.yaml holds claims only."""
-    numbers = (cr.read_yaml_file(numbers_path) if numbers_path and os.path.exists(numbers_path)
+    numbers = (cr.read_input_yaml(numbers_path) if numbers_path and os.path.exists(numbers_path)
                else {})
     merged = {k: v for k, v in numbers.items() if k != "families"}
     merged.update({k: v for k, v in claims.items() if k != "families"})
@@ -1196,7 +1208,7 @@ def paper_numbers(claims, numbers_path):
 def claims_file_for(root, index=CLAIMS_INDEX):
     """The claims file that judges the sweep in `root`: experiments/claims.yaml's entry for the
     sweep's name (root's folder name), else its default."""
-    table = cr.read_yaml_file(index)
+    table = cr.read_input_yaml(index)
     name = os.path.basename(os.path.normpath(root))
     chosen = (table.get("sweeps") or {}).get(name) or table["default"]
     return os.path.normpath(os.path.join(os.path.dirname(index), chosen))
@@ -1218,11 +1230,12 @@ def make_report(root, out_dir=None, window=20, paper_path=None, power_sims=20_00
     runs = sweep.records
     if not runs:
         raise SystemExit(f"report.py: no run folders under {root}")
-    excluded = [r for r in runs if r.excluded]
-    for r in excluded:
-        print(f"report.py: EXCLUDED {r.path}: {r.excluded}", file=sys.stderr)
+    excluded = [r for r in runs if left_out(r) == "excluded"]
+    unreadable = [r for r in runs if left_out(r) == "unreadable"]
+    for r in excluded + unreadable:
+        print(f"report.py: {left_out(r).upper()} {r.path}: {r.excluded}", file=sys.stderr)
     groups = sweep.groups()
-    paper = cr.read_yaml_file(paper_path) if paper_path and os.path.exists(paper_path) else {}
+    paper = cr.read_input_yaml(paper_path) if paper_path and os.path.exists(paper_path) else {}
     # A tuning sweep (every env a grid: <env>/<model>/<point>/) chooses, it does not test: its
     # report judges no claim and compares nothing with the paper's scores.
     tuning = bool(groups) and all(has_points(groups[e]) for e in groups)
@@ -1263,7 +1276,9 @@ def make_report(root, out_dir=None, window=20, paper_path=None, power_sims=20_00
              f"Runs: {len(runs)} planned or found; {n_used} completed and used, "
              f"{sum(r.status == 'diverged' and not r.excluded for r in runs)} diverged, "
              f"{len(excluded)} excluded (files disagree with summary.json), "
-             f"{sum(r.status not in ('completed', 'diverged') and not r.excluded for r in runs)} "
+             + (f"{len(unreadable)} unreadable (a config.yaml or summary.json that cannot be "
+                f"read), " if unreadable else "")
+             + f"{sum(r.status not in ('completed', 'diverged') and not r.excluded for r in runs)} "
              f"missing or unfinished. Primary metric: {mt.METRICS[PRIMARY].title} "
              f"({mt.METRICS[PRIMARY].definition}).", ""]
     if excluded:
@@ -1271,6 +1286,11 @@ def make_report(root, out_dir=None, window=20, paper_path=None, power_sims=20_00
                   "chdqn says these finished, but their files disagree with their summary.json; "
                   "they are in no statistic, figure or table:", ""]
         parts += [f"- `{r.rel}`: {r.excluded}" for r in excluded] + [""]
+    if unreadable:
+        parts += ["## Unreadable runs", "",
+                  "These run folders have a config.yaml or summary.json that cannot be read as "
+                  "chdqn writes it; they are in no statistic, figure or table:", ""]
+        parts += [f"- `{r.rel}`: {r.excluded}" for r in unreadable] + [""]
     figures = {}
     for env in cr.env_order(groups):
         models = groups[env]
@@ -1363,6 +1383,8 @@ def make_report(root, out_dir=None, window=20, paper_path=None, power_sims=20_00
     with open(os.path.join(out_dir, "stats.json"), "w", encoding="utf-8") as f:
         json.dump(clean({"cells": st, "pairwise": pairs, "families": judged, "power": power_data,
                          "excluded": {r.rel: r.excluded for r in excluded},
+                         **({"unreadable": {r.rel: r.excluded for r in unreadable}}
+                            if unreadable else {}),
                          "rule": used_rule(judged, margin)}), f, indent=1, sort_keys=True)
     if memo and not stats.save_memo(memo):
         print(f"report.py: cannot write {memo} (statistics not cached)", file=sys.stderr)
@@ -1397,7 +1419,7 @@ def main():
                           numbers_path=a.numbers,
                           jobs=None if a.jobs is None else max(1, a.jobs), cache=not a.no_cache,
                           from_aggregates=a.from_aggregates, timings=timings)
-    except cr.PlanError as e:
+    except cr.InputError as e:   # plan.tsv, a claims or numbers file: the report as a whole
         print(f"report.py: {e}", file=sys.stderr)
         sys.exit(2)
     if a.timings:

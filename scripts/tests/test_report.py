@@ -220,7 +220,7 @@ CORRUPTIONS = {
     "eval missing": (lambda d: os.remove(os.path.join(d, "eval.csv")),
                      "summary.json has a final evaluation, eval.csv has no rows"),
     "summary unreadable": (lambda d: cut(os.path.join(d, "summary.json"), 10),
-                           "summary.json unreadable"),
+                           "summary.json is not JSON"),
 }
 
 
@@ -232,9 +232,11 @@ def test_runs_whose_files_disagree_are_excluded_loudly(sweep, case, capsys):
     bad = runs[("mlp", 1)]
     assert bad.excluded.startswith(reason), bad.excluded
     assert not bad.usable
+    assert bad.status == ("unreadable" if case == "summary unreadable" else "completed")
     assert all(r.usable for k, r in runs.items() if k[0] == "mlp" and k != ("mlp", 1))
-    if case not in ("torn mid-row", "rows short of the summary", "eval torn", "summary unreadable"):
-        return   # the loader's verdict is what matters; four cases go through the whole report
+    if case not in ("torn mid-row", "rows short of the summary", "eval torn"):
+        return   # the loader's verdict is what matters; three cases go through the whole report
+        # (an unreadable summary.json: test_report_inputs.py)
     out = report.make_report(sweep, paper_path=PAPER, power_sims=2000)
     assert "EXCLUDED" in capsys.readouterr().err
     md = open(os.path.join(out, "report.md")).read()
