@@ -50,8 +50,13 @@ be read (unreadable) are listed by name with the reason, never silently dropped 
 another cell (scripts/chdqn_results.py `check_files` decides, in one place); tables and
 intervals use the completed, consistent runs and say how many (every n is the number of values
 behind the numbers beside it); the claims' tests also count each diverged run, as its model's
-worst score (docs/protocol.md, Amendments). A plan.tsv, claims or numbers file that cannot be
-read stops the report with exit 2 and one line naming the file (and line).
+worst score (docs/protocol.md, Amendments).
+
+The report folder is written whole or not at all: built in a sibling temporary folder
+(.<name>.tmp-<pid>) that replaces it only once complete. Exit codes: 0 written; 2 an input of
+the whole report cannot be read (plan.tsv, the claims or numbers file: one line naming the file
+and line), nothing written; 1 a report file cannot be written (a full disk: one line naming the
+file and the OS error), the previous report left as it was.
 
 At scale (docs/performance.md, "Report at scale"): the run folders are read once, in parallel
 (--jobs, default: the cores from 500 runs on), into per-run records and per-cell curve bands that are cached in
@@ -63,13 +68,18 @@ of scripts/aggregate.py instead of the run folders (same tables, verdicts and fi
 """
 
 import argparse
+import contextlib
+import ctypes
+import errno
 import hashlib
 import importlib.metadata
 import itertools
 import json
 import math
 import os
+import re
 import resource
+import shutil
 import sys
 import time
 from multiprocessing import get_context
@@ -262,6 +272,144 @@ def env_stats(models, scores):
             for m, runs in models.items()}
 
 
+# ------------------------------------------------------------------------------------- output
+class WriteError(Exception):
+    """A report file that could not be written (a full disk, a read-only folder, ...): the file
+    as the report names it and the OS error. The report stops (exit 1) and the previous report
+    is left as it was (`Build`)."""
+
+    def __init__(self, path, error):
+        super().__init__(path, error)
+        self.path, self.error = Build.final_name(path), error
+
+    def __str__(self):
+        return (f"cannot write {self.path}: {self.error.strerror or self.error}; the previous "
+                "report is left as it was")
+
+
+@contextlib.contextmanager
+def writing(path, mode="w"):
+    """A file of the report opened for writing; any OS error while it is opened, written or
+    closed is a WriteError naming it."""
+    try:
+        f = open(path, mode, **({} if "b" in mode else {"encoding": "utf-8"}))
+    except OSError as e:
+        raise WriteError(path, e) from None
+    try:
+        with f:
+            yield f
+    except OSError as e:
+        raise WriteError(path, e) from None
+
+
+class Build:
+    """A report folder built whole or not at all, as chdqn writes its run folders: every file
+    goes to a sibling temporary folder (.<name>.tmp-<pid>), which replaces the report folder
+    only once it is complete (an atomic exchange where the kernel has one, renameat2, else two
+    renames); on any error it is removed and the previous report stays as it was. Figures that
+    the previous report already holds are linked from it, not drawn again."""
+
+    active = {}   # temporary folder -> the report folder it is built for
+
+    def __init__(self, final):
+        self.given = final
+        self.final = os.path.realpath(final) if os.path.islink(final) else os.path.abspath(final)
+        parent, name = os.path.split(self.final)
+        self.tmp = os.path.join(parent, f".{name}.tmp-{os.getpid()}")
+        self._stale = re.compile(rf"^\.{re.escape(name)}\.tmp-(\d+)(\.old)?$")
+        try:
+            os.makedirs(parent, exist_ok=True)
+            self._remove_stale(parent)
+            if os.path.exists(self.tmp):
+                shutil.rmtree(self.tmp)
+            os.mkdir(self.tmp)
+        except OSError as e:
+            raise WriteError(self.tmp, e) from None
+        Build.active[self.tmp] = self.final
+
+    def _remove_stale(self, parent):
+        """Temporary folders of reports that died before finishing (their process is gone)."""
+        for entry in os.listdir(parent):
+            m = self._stale.match(entry)
+            if not m or int(m.group(1)) == os.getpid():
+                continue
+            try:
+                os.kill(int(m.group(1)), 0)
+                continue   # still building
+            except ProcessLookupError:
+                shutil.rmtree(os.path.join(parent, entry), ignore_errors=True)
+            except OSError:
+                continue
+
+    @staticmethod
+    def final_name(path):
+        """A path in a temporary folder as the report folder's file it stands for."""
+        for tmp, final in Build.active.items():
+            if path == tmp or path.startswith(tmp + os.sep):
+                return final + path[len(tmp):]
+        return path
+
+    def commit(self):
+        """The complete new report in place of the old one; the old one removed."""
+        old = self.tmp   # where the old report is once the new one is in place
+        try:
+            if not os.path.isdir(self.final):
+                os.rename(self.tmp, self.final)
+            elif not _exchange(self.tmp, self.final):
+                old = self.tmp + ".old"   # no exchange: for a moment there is no report folder
+                os.rename(self.final, old)
+                try:
+                    os.rename(self.tmp, self.final)
+                except OSError:
+                    os.rename(old, self.final)
+                    raise
+        except OSError as e:
+            self.abandon()
+            raise WriteError(self.final, e) from None
+        Build.active.pop(self.tmp, None)
+        shutil.rmtree(old, ignore_errors=True)
+
+    def abandon(self):
+        shutil.rmtree(self.tmp, ignore_errors=True)
+        Build.active.pop(self.tmp, None)
+
+
+def _exchange(a, b):
+    """Swaps two paths atomically (Linux renameat2 RENAME_EXCHANGE); False where the C library
+    or the file system has no such call (the caller renames twice)."""
+    try:
+        renameat2 = ctypes.CDLL(None, use_errno=True).renameat2
+    except (OSError, AttributeError):
+        return False
+    at_fdcwd, rename_exchange = -100, 2
+    if renameat2(at_fdcwd, os.fsencode(a), at_fdcwd, os.fsencode(b), rename_exchange) == 0:
+        return True
+    err = ctypes.get_errno()
+    if err in (errno.EINVAL, errno.ENOSYS, errno.EOPNOTSUPP):
+        return False
+    raise OSError(err, os.strerror(err), b)
+
+
+def previous_of(stem):
+    """Where the report folder being replaced holds the file stem `stem` of the one being built
+    (None outside a Build)."""
+    final = Build.final_name(stem)
+    return final if final != stem else None
+
+
+def reuse(previous, stem, exts):
+    """previous.<ext> into the report being built as stem.<ext>: a hard link, else a copy."""
+    for ext in exts:
+        src, dst = f"{previous}.{ext}", f"{stem}.{ext}"
+        try:
+            try:
+                os.link(src, dst)
+            except OSError:
+                shutil.copyfile(src, dst)
+        except OSError as e:
+            raise WriteError(dst, e) from None
+
+
 # ------------------------------------------------------------------------------------ figures
 def _figure_code():
     h = hashlib.sha256(importlib.metadata.version("matplotlib").encode())
@@ -303,8 +451,11 @@ def figure_current(stem, key):
 
 
 def new_figure(stem, key, size=(7.0, 4.2)):
-    """(fig, ax) to draw the figure `key` into, or None when stem.png/.pdf already hold it."""
-    if figure_current(stem, key):
+    """(fig, ax) to draw the figure `key` into, or None when the previous report's stem.png/.pdf
+    already hold it (then they are linked into the report being built, `reuse`)."""
+    previous = previous_of(stem)
+    if previous and figure_current(previous, key):
+        reuse(previous, stem, ("png", "pdf"))
         return None
     import matplotlib
     matplotlib.use("Agg")
@@ -323,10 +474,15 @@ def save_figure(fig, ax, stem, key=None):
                 va="center", fontsize=10, color="0.4")
     fig.tight_layout()
     paths = [f"{stem}.{ext}" for ext in ("png", "pdf")]
-    for p in paths:
-        # No creation date in the PDF, so a regenerated report is byte-identical.
-        fig.savefig(p, dpi=130, metadata={"CreationDate": None} if p.endswith(".pdf") else None)
-    plt.close(fig)
+    try:
+        for p in paths:
+            ext = p.rsplit(".", 1)[1]
+            with writing(p, "wb") as f:
+                # No creation date in the PDF, so a regenerated report is byte-identical.
+                fig.savefig(f, format=ext, dpi=130,
+                            metadata={"CreationDate": None} if ext == "pdf" else None)
+    finally:
+        plt.close(fig)
     if key is not None:
         stats.memo_put(key, {p.rsplit(".", 1)[1]: _file_digest(p) for p in paths})
     return paths
@@ -507,7 +663,7 @@ def write_table(path_stem, header, rows, caption, notes=""):
           "|" + "|".join("---" for _ in header) + "|"]
     md += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
     text = "\n".join(md) + (("\n\n" + notes) if notes else "")
-    with open(path_stem + ".md", "w", encoding="utf-8") as f:
+    with writing(path_stem + ".md") as f:
         f.write(text + "\n")
 
     def tex(s):
@@ -520,7 +676,7 @@ def write_table(path_stem, header, rows, caption, notes=""):
              " & ".join(tex(h) for h in header) + " \\\\", "\\midrule"]
     lines += [" & ".join(tex(c) for c in r) + " \\\\" for r in rows]
     lines += ["\\bottomrule", "\\end{tabular}", "\\end{table}"]
-    with open(path_stem + ".tex", "w", encoding="utf-8") as f:
+    with writing(path_stem + ".tex") as f:
         f.write("\n".join(lines) + "\n")
     return text
 
@@ -1216,16 +1372,30 @@ def claims_file_for(root, index=CLAIMS_INDEX):
 
 def make_report(root, out_dir=None, window=20, paper_path=None, power_sims=20_000, jobs=None,
                 cache=True, from_aggregates=False, timings=None, numbers_path=PAPER_NUMBERS):
-    """Writes the report of the sweep `root` to out_dir (default <root>/report); returns
-    out_dir. paper_path: the claims file (families of claims, margin); numbers_path: the
+    """Writes the report of the sweep `root` to out_dir (default <root>/report), whole or not at
+    all (`Build`: WriteError, the previous report left as it was); returns out_dir.
+    paper_path: the claims file (families of claims, margin); numbers_path: the
     paper's numbers shown beside ours (paper_numbers); jobs: processes for reading run folders
     and for the statistics' cache misses (None: cells.default_jobs);
     cache: use and update <cell>/.cell_cache.json and <root>/.stats_cache.json;
     from_aggregates: read <root>/aggregate/ (scripts/aggregate.py) instead of the run folders;
     timings: a Timings to mark the phases in."""
-    timings = timings or Timings()
     out_dir = out_dir or os.path.join(root, "report")
-    os.makedirs(out_dir, exist_ok=True)
+    build = Build(out_dir)
+    try:
+        _make_report(root, build.tmp, window, paper_path, power_sims, jobs, cache,
+                     from_aggregates, timings, numbers_path)
+        build.commit()
+    except BaseException:
+        build.abandon()
+        raise
+    return out_dir
+
+
+def _make_report(root, out_dir, window, paper_path, power_sims, jobs, cache, from_aggregates,
+                 timings, numbers_path):
+    """make_report's work, every file written to the folder out_dir (which exists)."""
+    timings = timings or Timings()
     sweep = load_input(root, window, jobs, cache, from_aggregates)
     runs = sweep.records
     if not runs:
@@ -1375,12 +1545,12 @@ def make_report(root, out_dir=None, window=20, paper_path=None, power_sims=20_00
                                out_dir, power_sims, margin)
         comparison = "\n".join(["# The paper's numbers beside ours", "", scores_md, "", verdict_md,
                                 "## Power", "", power_md, ""])
-        with open(os.path.join(out_dir, "paper_comparison.md"), "w", encoding="utf-8") as f:
+        with writing(os.path.join(out_dir, "paper_comparison.md")) as f:
             f.write(comparison)
         parts += ["#" + comparison]   # its title one level down
-    with open(os.path.join(out_dir, "report.md"), "w", encoding="utf-8") as f:
+    with writing(os.path.join(out_dir, "report.md")) as f:
         f.write("\n".join(parts) + "\n")
-    with open(os.path.join(out_dir, "stats.json"), "w", encoding="utf-8") as f:
+    with writing(os.path.join(out_dir, "stats.json")) as f:
         json.dump(clean({"cells": st, "pairwise": pairs, "families": judged, "power": power_data,
                          "excluded": {r.rel: r.excluded for r in excluded},
                          **({"unreadable": {r.rel: r.excluded for r in unreadable}}
@@ -1422,6 +1592,9 @@ def main():
     except cr.InputError as e:   # plan.tsv, a claims or numbers file: the report as a whole
         print(f"report.py: {e}", file=sys.stderr)
         sys.exit(2)
+    except WriteError as e:      # after the first write, as chdqn: 1 (the old report intact)
+        print(f"report.py: {e}", file=sys.stderr)
+        sys.exit(1)
     if a.timings:
         print(f"report.py: {timings.text()}")
     print(f"report: {os.path.join(out, 'report.md')}")
