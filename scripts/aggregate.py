@@ -27,11 +27,13 @@ import argparse
 import csv
 import io
 import json
+import math
 import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import cells  # noqa: E402
+import chdqn_results as cr  # noqa: E402
 import metrics as mt  # noqa: E402
 
 FORMAT = 2   # 2: cell labels with grid points (model@point), fixed-step evaluations
@@ -145,36 +147,60 @@ def read(root, window=20, folder=None):
         for name in sorted(os.listdir(env_dir)):
             if not name.endswith(".csv") or name.endswith(".curve.csv"):
                 continue
-            with open(os.path.join(env_dir, name), encoding="utf-8", newline="") as f:
-                meta, rows = _comments(f.read().splitlines())
-            configs = {int(k.split()[1]): json.loads(v) for k, v in meta.items()
-                       if k.startswith("config ")}
-            table = csv.reader(rows)
-            header = next(table)
-            if header != columns():
-                raise SystemExit(f"aggregate: {os.path.join(env_dir, name)}: columns "
-                                 f"{header} (this report reads {columns()}: rerun aggregate.py)")
-            for row in table:
-                d = dict(zip(header, row))
-                seed = int(d["seed"])
-                config = {} if d["config"] == "" else dict(configs[int(d["config"])], seed=seed)
-                summary = {}
-                if d["wall_s"] != "":
-                    summary["wall_s"] = float(d["wall_s"])
-                if d["parameters"] != "":
-                    summary["parameters"] = int(d["parameters"])
-                records.append(cells.Record(
-                    path=os.path.join(root, d["run"]), rel=d["run"], env=d["env"],
-                    model=d["model"], seed=seed, status=d["status"], excluded=d["excluded"],
-                    config=config, summary=summary,
-                    values={m: float(d[m]) for m in mt.METRICS},
-                    solved={m: d[f"solved_{m}"] == "1" for m in episode},
-                    evals=_evals_of(d["evals"])))
+            path = os.path.join(env_dir, name)
+            try:
+                records += _read_cell(path, root, episode)
+            except (OSError, ValueError, KeyError, IndexError, TypeError, StopIteration) as e:
+                raise cr.InputError(f"aggregate: {path}: unreadable ({e.__class__.__name__}: "
+                                    f"{e}; rerun aggregate.py)") from None
             model = name[:-len(".csv")]
-            bands[(env, model)] = _read_band(os.path.join(env_dir, model + ".curve.csv"), window)
+            band_path = os.path.join(env_dir, model + ".curve.csv")
+            try:
+                bands[(env, model)] = _read_band(band_path, window)
+            except (OSError, ValueError, IndexError) as e:
+                raise cr.InputError(f"aggregate: {band_path}: unreadable ({e.__class__.__name__}: "
+                                    f"{e}; rerun aggregate.py)") from None
     records.sort(key=lambda r: (r.env, r.model, r.seed))
     return cells.Sweep(root=root, window=window, records=records, bands=bands,
                        source="aggregates")
+
+
+def _read_cell(path, root, episode):
+    """The records of one cell's aggregate CSV (ValueError, KeyError, ... if it is damaged)."""
+    with open(path, encoding="utf-8", newline="") as f:
+        lines = f.read().splitlines()
+    meta, rows = _comments(lines)
+    configs = {int(k.split()[1]): json.loads(v) for k, v in meta.items()
+               if k.startswith("config ")}
+    table = csv.reader(rows)
+    header = next(table)
+    if header != columns():
+        raise SystemExit(f"aggregate: {path}: columns "
+                         f"{header} (this report reads {columns()}: rerun aggregate.py)")
+    records = []
+    for line, row in enumerate(table, start=len(lines) - len(rows) + 2):
+        if len(row) != len(header):
+            raise ValueError(f"line {line} has {len(row)} fields, the header {len(header)}")
+        d = dict(zip(header, row))
+        seed = int(d["seed"])
+        config = {} if d["config"] == "" else dict(configs[int(d["config"])], seed=seed)
+        summary = {}
+        if d["wall_s"] != "":
+            summary["wall_s"] = float(d["wall_s"])
+        if d["parameters"] != "":
+            summary["parameters"] = int(d["parameters"])
+        record = cells.Record(
+            path=os.path.join(root, d["run"]), rel=d["run"], env=d["env"],
+            model=d["model"], seed=seed, status=d["status"], excluded=d["excluded"],
+            config=config, summary=summary,
+            values={m: float(d[m]) for m in mt.METRICS},
+            solved={m: d[f"solved_{m}"] == "1" for m in episode},
+            evals=_evals_of(d["evals"]))
+        missing = [m for m, v in record.values.items() if math.isnan(v)]
+        if record.usable and missing:   # every n of the report is the values behind it
+            raise ValueError(f"line {line}: a usable run without {', '.join(missing)}")
+        records.append(record)
+    return records
 
 
 def _read_band(path, window):

@@ -170,7 +170,8 @@ def _read_cache(path, key, field="key"):
     try:
         with open(path, encoding="utf-8") as f:
             header = json.loads(f.readline())
-            if not isinstance(header, dict) or header.get(field) != key:
+            if (not isinstance(header, dict) or header.get(field) != key
+                    or not isinstance(header.get("windows"), list)):
                 return None
             return header, f.read()
     except (OSError, ValueError):

@@ -355,6 +355,9 @@ def _check_config(c):
     if not isinstance(network, dict) or not isinstance(network.get("model"), str):
         raise Unreadable("config.yaml has no network.model")
     for section, key, check, want in (
+            ("network", "basis", lambda v: isinstance(v, str), "text"),
+            ("network", "degree", _is_int, "an integer"),
+            ("reward_shaping", "kind", lambda v: isinstance(v, str), "text"),
             ("budget", "episodes", _is_int, "an integer"), ("budget", "steps", _is_int, "an integer"),
             ("evaluation", "episodes", _is_int, "an integer"),
             ("evaluation", "every_steps", _is_int, "an integer"),
@@ -631,9 +634,9 @@ def load_run(path, env=None, model=None, seed=None, files=None, columns=None, re
             _check_summary(summary)
             run.summary = summary
             run.status = summary["status"]
-        run.excluded = check_files(run, files, columns, rel)
+        run.excluded = _one_line(check_files(run, files, columns, rel))
     except Unreadable as e:
-        run.status, run.excluded = "unreadable", str(e)
+        run.status, run.excluded = "unreadable", _one_line(e)
         run.config, run.summary, run.curve, run.evals = {}, {}, {}, {}
     if place is not None:   # agrees with config.yaml, or the run is excluded for it
         run.env, run.model, run.seed = place[0], place[1], place[3]

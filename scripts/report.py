@@ -835,8 +835,9 @@ def table1(groups, out_dir):
         for e in envs:
             configs = [r.config for runs in groups[e].values() for r in runs if r.config]
             if get is None:
-                degrees = sorted({r.config["network"]["degree"] for runs in groups[e].values()
-                                  for r in runs if r.config and r.config["network"]["basis"] != "none"})
+                degrees = sorted({r.config["network"].get("degree") for runs in groups[e].values()
+                                  for r in runs if r.config
+                                  and r.config["network"].get("basis", "none") != "none"} - {None})
                 row.append(", ".join(str(d) for d in degrees) or "-")
                 continue
             values = []

@@ -168,11 +168,16 @@ def load_memo(path):
             data = json.load(f)
     except (OSError, ValueError):
         return 0
-    if data.get("code") != CODE_VERSION:
+    if not isinstance(data, dict) or data.get("code") != CODE_VERSION:
         return 0
-    for key, (kind, value) in data.get("entries", {}).items():
-        _memo.setdefault(key, tuple(value) if kind == "tuple" else value)
-    return len(data.get("entries", {}))
+    try:   # a damaged file is ignored whole (its entries are computed again)
+        entries = {key: tuple(value) if kind == "tuple" else value
+                   for key, (kind, value) in data.get("entries", {}).items()}
+    except (AttributeError, TypeError, ValueError):
+        return 0
+    for key, value in entries.items():
+        _memo.setdefault(key, value)
+    return len(entries)
 
 
 def save_memo(path):

@@ -189,6 +189,16 @@ UNREADABLE = {   # case: (change, status, reason)
         lambda d: rewrite(os.path.join(d, "config.yaml"),
                           lambda l: [x.replace("  episodes: 50\n", "  episodes: fifty\n") for x in l]),
         "unreadable", "config.yaml's budget.episodes is 'fifty', not an integer"),
+    "a config.yaml degree that is text": (
+        lambda d: rewrite(os.path.join(d, "config.yaml"),
+                          lambda l: [x.replace("  degree: 4\n", "  degree: four\n") for x in l]),
+        "unreadable", "config.yaml's network.degree is 'four', not an integer"),
+    "a config.yaml reward_shaping that is text": (
+        lambda d: rewrite(os.path.join(d, "config.yaml"),
+                          lambda l: [x.replace("reward_shaping:\n", "reward_shaping: none\n")
+                                     .replace("  kind: none\n", "").replace("  coef: 0\n", "")
+                                     for x in l]),
+        "unreadable", "config.yaml's reward_shaping is text, not a mapping"),
     "no config.yaml": (lambda d: os.remove(os.path.join(d, "config.yaml")), "unreadable",
                        "no config.yaml"),
     "a summary.json that is a list": (lambda d: write_bytes(os.path.join(d, SUMMARY), b"[1, 2]\n"),
@@ -277,6 +287,37 @@ def test_a_malformed_plan_or_claims_file_stops_with_exit_2_naming_it(sweep, tmp_
         assert e.value.code == 2
         err = capsys.readouterr().err
         assert message in err and "Traceback" not in err, err
+
+
+def test_a_damaged_statistics_cache_is_ignored(sweep):
+    with open(os.path.join(sweep, ".stats_cache.json"), "w") as f:
+        f.write("[1, 2]")
+    out, md, table, s = report_of(sweep)
+    assert "| mlp | 4610 | 3/3 |" in table
+
+
+def test_a_damaged_aggregate_stops_with_exit_2_naming_it(sweep, monkeypatch, capsys):
+    import aggregate
+    aggregate.write(cells.load(sweep), os.path.join(sweep, "aggregate"))
+    path = os.path.join(sweep, "aggregate", "cartpole", "mlp.csv")
+    lines = open(path, encoding="utf-8").read().splitlines(keepends=True)
+    row = next(i for i, x in enumerate(lines) if x.startswith("cartpole/mlp/seed1,"))
+    for value, why in (("abc", "could not convert string to float: 'abc'"),
+                       ("nan", f"line {row + 1}: a usable run without greedy_final")):
+        f = lines[row].split(",")
+        f[columns_index("greedy_final")] = value
+        write_bytes(path, "".join(lines[:row] + [",".join(f)] + lines[row + 1:]).encode())
+        monkeypatch.setattr(sys, "argv", ["report.py", sweep, "--from-aggregates", "--paper", PAPER])
+        with pytest.raises(SystemExit) as e:
+            report.main()
+        assert e.value.code == 2
+        err = capsys.readouterr().err
+        assert f"report.py: aggregate: {path}: unreadable" in err and why in err, err
+
+
+def columns_index(name):
+    import aggregate
+    return aggregate.columns().index(name)
 
 
 def test_a_damaged_cell_cache_is_read_again(sweep):
