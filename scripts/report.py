@@ -53,7 +53,7 @@ behind the numbers beside it); the claims' tests also count each diverged run, a
 worst score (docs/protocol.md, Amendments).
 
 The report folder is written whole or not at all: built in a sibling temporary folder
-(.<name>.tmp-<pid>) that replaces it only once complete. Exit codes: 0 written; 2 an input of
+(.<name>.tmp-<host>-<pid>) that replaces it only once complete. Exit codes: 0 written; 2 an input of
 the whole report cannot be read (plan.tsv, the claims or numbers file: one line naming the file
 and line), nothing written; 1 a report file cannot be written (a full disk: one line naming the
 file and the OS error), the previous report left as it was.
@@ -80,6 +80,7 @@ import os
 import re
 import resource
 import shutil
+import socket
 import sys
 import time
 from multiprocessing import get_context
@@ -304,7 +305,7 @@ def writing(path, mode="w"):
 
 class Build:
     """A report folder built whole or not at all, as chdqn writes its run folders: every file
-    goes to a sibling temporary folder (.<name>.tmp-<pid>), which replaces the report folder
+    goes to a sibling temporary folder (.<name>.tmp-<host>-<pid>), which replaces the report folder
     only once it is complete (an atomic exchange where the kernel has one, renameat2, else two
     renames); on any error it is removed and the previous report stays as it was. Figures that
     the previous report already holds are linked from it, not drawn again."""
@@ -315,8 +316,10 @@ class Build:
         self.given = final
         self.final = os.path.realpath(final) if os.path.islink(final) else os.path.abspath(final)
         parent, name = os.path.split(self.final)
-        self.tmp = os.path.join(parent, f".{name}.tmp-{os.getpid()}")
-        self._stale = re.compile(rf"^\.{re.escape(name)}\.tmp-(\d+)(\.old)?$")
+        host = socket.gethostname()
+        self.tmp = os.path.join(parent, f".{name}.tmp-{host}-{os.getpid()}")
+        # this host's only: a report on another node of a shared file system may be running
+        self._stale = re.compile(rf"^\.{re.escape(name)}\.tmp-{re.escape(host)}-(\d+)(\.old)?$")
         try:
             os.makedirs(parent, exist_ok=True)
             self._remove_stale(parent)

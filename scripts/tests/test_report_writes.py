@@ -8,6 +8,7 @@ Run: /usr/bin/python3 -m pytest scripts/tests (ctest runs it as `scripts`).
 
 import builtins
 import os
+import socket
 import subprocess
 import sys
 
@@ -95,12 +96,15 @@ def test_a_new_report_replaces_the_old_one_whole(sweep):
 def test_the_temporary_folder_of_a_killed_report_is_cleared(sweep):
     dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
                           capture_output=True, text=True).stdout.strip()
-    stale = os.path.join(sweep, f".report.tmp-{dead}")
+    host = socket.gethostname()
+    stale = os.path.join(sweep, f".report.tmp-{host}-{dead}")
     os.makedirs(stale)
-    mine = os.path.join(sweep, f".report.tmp-{os.getppid()}")   # a live process: left alone
-    os.makedirs(mine)
+    live = os.path.join(sweep, f".report.tmp-{host}-{os.getppid()}")   # a live process
+    elsewhere = os.path.join(sweep, f".report.tmp-{host}x-{dead}")     # another host's
+    os.makedirs(live)
+    os.makedirs(elsewhere)
     report.make_report(sweep, paper_path=PAPER, power_sims=500, jobs=1)
-    assert not os.path.exists(stale) and os.path.isdir(mine)
+    assert not os.path.exists(stale) and os.path.isdir(live) and os.path.isdir(elsewhere)
 
 
 def test_without_an_atomic_exchange_the_two_renames_still_replace_the_report(sweep, monkeypatch):
