@@ -306,7 +306,8 @@ def writing(path, mode="w"):
 class Build:
     """A report folder built whole or not at all, as chdqn writes its run folders: every file
     goes to a sibling temporary folder (.<name>.tmp-<host>-<pid>), which replaces the report folder
-    only once it is complete (an atomic exchange where the kernel has one, renameat2, else two
+    (refused, InputError, unless it is empty or a report: a report.md and no folders) only once
+    it is complete (an atomic exchange where the kernel has one, renameat2, else two
     renames); on any error it is removed and the previous report stays as it was. Figures that
     the previous report already holds are linked from it, not drawn again."""
 
@@ -320,6 +321,13 @@ class Build:
         self.tmp = os.path.join(parent, f".{name}.tmp-{host}-{os.getpid()}")
         # this host's only: a report on another node of a shared file system may be running
         self._stale = re.compile(rf"^\.{re.escape(name)}\.tmp-{re.escape(host)}-(\d+)(\.old)?$")
+        if os.path.isdir(self.final):   # replaced whole: it must be a report, not a sweep
+            entries = os.listdir(self.final)
+            folders = [e for e in entries if os.path.isdir(os.path.join(self.final, e))]
+            if folders or (entries and "report.md" not in entries):
+                raise cr.InputError(f"{final}: not a report folder (it holds "
+                                    f"{'folders' if folders else 'no report.md'}): refusing to "
+                                    "replace it; give another --out")
         try:
             os.makedirs(parent, exist_ok=True)
             self._remove_stale(parent)

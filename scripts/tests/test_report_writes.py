@@ -75,9 +75,10 @@ def test_a_report_that_cannot_be_written_at_all_leaves_nothing(sweep, monkeypatc
 
 def test_a_new_report_replaces_the_old_one_whole(sweep):
     out = os.path.join(sweep, "report")
-    os.makedirs(out)
-    with open(os.path.join(out, "curves_lunarlander.png"), "wb") as f:
-        f.write(b"an env this sweep no longer has")
+    os.makedirs(out)   # an older report, of an env this sweep no longer has
+    for name in ("report.md", "curves_lunarlander.png"):
+        with open(os.path.join(out, name), "wb") as f:
+            f.write(b"old")
     report.make_report(sweep, paper_path=PAPER, power_sims=500, jobs=1)
     assert "curves_lunarlander.png" not in os.listdir(out)
     assert "report.md" in os.listdir(out) and leftovers(sweep) == []
@@ -115,3 +116,15 @@ def test_without_an_atomic_exchange_the_two_renames_still_replace_the_report(swe
     report.make_report(sweep, paper_path=PAPER, power_sims=500, jobs=1)
     table = open(os.path.join(out, "table_cartpole.md"), encoding="utf-8").read()
     assert "| mlp | 4610 | 2/3 |" in table and leftovers(sweep) == []
+
+
+def test_a_folder_that_is_not_a_report_is_never_replaced(sweep, tmp_path, monkeypatch, capsys):
+    notes = tmp_path / "notes"
+    notes.mkdir()
+    (notes / "todo.md").write_text("mine")
+    for out, why in ((sweep, "it holds folders"), (str(notes), "it holds no report.md")):
+        before = sorted(os.listdir(out))
+        assert run_main(monkeypatch, sweep, "--out", out) == 2
+        assert f"report.py: {out}: not a report folder ({why}): refusing" in capsys.readouterr().err
+        assert sorted(os.listdir(out)) == before and leftovers(os.path.dirname(out)) == []
+    assert (notes / "todo.md").read_text() == "mine"
