@@ -23,8 +23,10 @@
 #                                          (features_into, greedy_actions, max_q, regress);
 #                                          RATIO_FAST_LOOP <model> against Python (medians),
 #                                          PAIRS_FAST_LOOP within each repeat
-# If ../shared/bench/pytorch_dqn_reference.py exists (or --cross-check names a file), that
-# older reference runs too, as a cross-check: "SPS shared <model> <sps>" (not in RATIO).
+# Optional cross-check: another Python reference, run beside the first and reported as
+# "SPS shared <model> <sps>" (not in RATIO). It is --cross-check PATH, by default
+# ../shared/bench/pytorch_dqn_reference.py, an older reference in a sibling directory of the
+# checkout: outside this repository, so in a clone it is absent and skipped.
 #
 #   scripts/bench_vs_pytorch.sh [--steps N] [--repeats R] [--models "mlp cheb4"] [--fast-path]
 #                               [--reference PATH] [--cross-check PATH | --no-cross-check]
@@ -48,7 +50,7 @@ while [ $# -gt 0 ]; do
     --cross-check) cross_check="$2"; shift ;;
     --no-cross-check) cross_check="" ;;
     --chdqn-set) chdqn_sets+=(--set "$2"); shift ;;
-    -h|--help) sed -n '2,31p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,33p' "$0"; exit 0 ;;
     *) echo "bench_vs_pytorch.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
   shift
