@@ -2,7 +2,8 @@
 # scripts/bench_memory.sh: peak resident memory (/usr/bin/time -v) of one training run and of a
 # population of 8, CartPole Ch-DQN N=4, beside the replay memory's preallocated size.
 #   scripts/bench_memory.sh [--steps N]
-# Prints: PEAK_RSS_MB K=1 <MB> / PEAK_RSS_MB K=8 <MB> / REPLAY_MB K=1 <MB> per member
+# Prints: PEAK_RSS_MB K=1 <MB> / PEAK_RSS_MB K=8 <MB> / REPLAY_MB per member <MB> (MB here: MiB,
+# 2^20 bytes; summary.json's replay_bytes 8,650,000 prints as 8.2)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 steps=5000

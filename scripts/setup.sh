@@ -17,7 +17,7 @@ while [ $# -gt 0 ]; do
     --no-build) build=0 ;;
     --slurm) slurm=1 ;;
     --build-dir) build_dir="$2"; shift ;;
-    -h|--help) sed -n '2,9p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,8p' "$0"; exit 0 ;;
     *) echo "setup.sh: unknown option '$1'" >&2; exit 2 ;;
   esac
   shift
