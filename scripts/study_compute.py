@@ -113,6 +113,34 @@ def sweep_compute(root):
     return _row(os.path.basename(os.path.normpath(root)), counts, sessions)
 
 
+def cell_rates(root):
+    """{(env, model): {"core_s", "agent_steps", "jobs"}} of a sweep folder's finished jobs: the
+    core time (each job's population wall time, as `sweep_compute`) and agent-steps per
+    (env, model) cell, a tuning sweep's grid points summed into their cell. core_s /
+    agent_steps is the cell's measured cost per agent-step (scripts/plan_compute.py)."""
+    out = {}
+    for d in cr.plan_jobs(root):
+        walls, steps = [], 0
+        for run in d["run_dirs"]:
+            path = os.path.join(run, "summary.json")
+            try:
+                with open(path, encoding="utf-8") as f:
+                    s = json.load(f)
+            except FileNotFoundError:
+                continue
+            except json.JSONDecodeError as e:
+                raise InputError(f"{path}: not JSON ({e})") from None
+            walls.append(float(s["wall_s"]))
+            steps += int(s["env_steps"])
+        if not walls:
+            continue
+        cell = out.setdefault((d["env"], d["model"]), {"core_s": 0.0, "agent_steps": 0, "jobs": 0})
+        cell["core_s"] += max(walls)
+        cell["agent_steps"] += steps
+        cell["jobs"] += 1
+    return out
+
+
 COUNTS = ("jobs", "jobs_done", "runs", "core_s", "agent_steps")   # summed over a queue's sweeps
 
 
