@@ -77,7 +77,8 @@ design:
     exploration.decay_steps: per_env  # design.envs.<env>.decay_steps
     dqn.target_update_every: [500, 2000]
   seeds:
-    tuning: [100, 109]                # inclusive ranges; disjoint from every other set
+    tuning: [300, 309]                # inclusive ranges; disjoint from every other set (v2 used
+                                      # 100-104; v3 evaluates CartPole and Pendulum on 0-199)
     evaluation:                       # per tier; tier 1 per env where it differs
       tier1: [0, 99]
       tier1_by_env: {cartpole: [0, 199], pendulum: [0, 199]}
@@ -116,7 +117,7 @@ design:
            lower dqn.target_update_every]
   stages:                             # in this order; each commits its outputs before the next
     - {name: timing_gate, runs: "every (env, model) cell, seeds 900-909, 10% of its budget; wall_s only"}
-    - {name: v3_tune, runs: "every (env, model) cell x 12 grid points x tuning seeds 100-109"}
+    - {name: v3_tune, runs: "every (env, model) cell x 12 grid points x tuning seeds 300-309"}
     - {name: select, writes: "experiments/tuned/v3.yaml (point #1) and experiments/tuned/v3_wc.yaml (points #2, #3 of each cell)"}
     - {name: v3, runs: "every (env, model) cell at its point #1, evaluation seeds (tier 1: 0-199 on CartPole and Pendulum, 0-99 on MountainCar and Acrobot; tier 2: 0-49)"}
     - {name: v3_wc, runs: "every (env, model) cell at its points #2 and #3, seeds 0-9"}
@@ -137,10 +138,10 @@ measures:
     metrics: [greedy_auc, whole_run, first_eval_solve]
   spread:                              # Brown-Forsythe on the performance primary
     primary: {default: primary_performance}
-    metrics: [primary_performance]
+    metrics: [greedy_final5, last100, best100, last50, whole_run, greedy_auc]
   spread_efficiency:                   # Brown-Forsythe on the training solve episode
     primary: {default: solve_episode}
-    metrics: [solve_episode]
+    metrics: [solve_episode, first_eval_solve]
 
 # ------------------------------------------------------------------------------------ units
 # The confirmatory tests. test: rank (per env: Mann-Whitney p, two-sided, normal approximation
