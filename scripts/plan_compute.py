@@ -336,6 +336,9 @@ def text(protocol, rates, factors, rate, gate_used, mc):
               f"model v2 did not run cost no more than the v2 cell it is assumed a multiple of "
               f"(every factor 1.0): {_h(low['core_h'])} core-hours, {_h(low['wall_h'])} h.", ""]
     issue = estimate(issue_design(protocol), rate)
+    flat = copy.deepcopy(protocol)
+    flat["design"]["seeds"]["evaluation"]["tier1_by_env"] = {}
+    flat = estimate(flat, rate)
     full = estimate(full_design(protocol), rate)
     lines += ["## The full design and the declared cuts", "",
               "Issue [V3]'s design runs every model at seeds 0-99; the full design every model "
@@ -347,6 +350,8 @@ def text(protocol, rates, factors, rate, gate_used, mc):
               f"{_h(issue['core_h'])} | {_h(issue['wall_h'])} | - |",
               f"| full (every model at tier 1's seeds) | {full['stages']['v3']['runs']:,} | "
               f"{_h(full['core_h'])} | {_h(full['wall_h'])} | - |",
+              f"| declared, but tier 1 at seeds 0-99 in every env | {flat['stages']['v3']['runs']:,} | "
+              f"{_h(flat['core_h'])} | {_h(flat['wall_h'])} | - |",
               f"| declared (tier 2 at {seed_count(protocol['design']['seeds']['evaluation']['tier2'])} seeds) | "
               f"{est['stages']['v3']['runs']:,} | {_h(est['core_h'])} | {_h(est['wall_h'])} | - |"]
     p, chosen = protocol, None
