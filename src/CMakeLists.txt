@@ -10,14 +10,10 @@ target_include_directories(chdqn_version PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(chdqn_version PRIVATE chdqn_options)
 
 # --- environments: no LibTorch, fast to build and test --------------------------------------
-add_library(chdqn_envs STATIC
-  envs/env.cpp
-  envs/cartpole.cpp
-  envs/mountain_car.cpp
-  envs/acrobot.cpp
-  envs/pendulum.cpp
-  envs/registry.cpp
-  envs/trajectory.cpp)
+# Every file of envs/ (an environment is one file pair there plus its entry in
+# envs/registry.h's RegisteredEnvs; docs/extending.md).
+file(GLOB CHDQN_ENV_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/envs/*.cpp)
+add_library(chdqn_envs STATIC ${CHDQN_ENV_SOURCES})
 target_include_directories(chdqn_envs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(chdqn_envs PUBLIC fmt::fmt PRIVATE nlohmann_json::nlohmann_json chdqn_options)
 
@@ -36,11 +32,18 @@ target_link_libraries(chdqn_runs PUBLIC fmt::fmt PRIVATE nlohmann_json::nlohmann
 # --- networks and trainer: LibTorch ---------------------------------------------------------
 # A precompiled <torch/torch.h> (about 25 s per translation unit otherwise); test binaries
 # reuse it with REUSE_FROM.
+# Every file of nets/bases/ (a basis is one file pair there plus its line in
+# nets/bases/registry.cpp; docs/extending.md).
+file(GLOB CHDQN_BASIS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/nets/bases/*.cpp)
 add_library(chdqn_core STATIC
-  nets/features.cpp
-  nets/feature_map.cpp
-  nets/mlp_kernels.cpp
-  nets/sgemm_haswell.cpp
+  ${CHDQN_BASIS_SOURCES}
+  nets/basis.cpp
+  nets/feature_layer.cpp
+  nets/input_normalizer.cpp
+  nets/batched_layer_norm.cpp
+  nets/kernels/elementwise.cpp
+  nets/kernels/mlp_kernels.cpp
+  nets/kernels/sgemm_haswell.cpp
   nets/fused_mlp.cpp
   nets/batched_linear.cpp
   nets/q_network.cpp
@@ -81,7 +84,7 @@ add_library(chdqn_sweep_follow OBJECT cli/sweep_follow.cpp)
 target_link_libraries(chdqn_sweep_follow PRIVATE chdqn_runs CLI11::CLI11 chdqn_options)
 
 # chdqn-torch is the program; `chdqn` is a libc-only launcher that execs it with SIGINT/SIGTERM
-# blocked, so a signal while LibTorch loads (0.2 s to seconds) reaches the handler - exit 3 -
+# blocked, so a signal while LibTorch loads (about 1 s) reaches the handler - exit 3 -
 # instead of killing the process (cli/launcher.cpp).
 add_executable(chdqn-torch
   cli/main.cpp
@@ -90,7 +93,8 @@ add_executable(chdqn-torch
   cli/cmd_train.cpp
   cli/cmd_sweep.cpp
   cli/cmd_bench.cpp
-  cli/cmd_config.cpp)
+  cli/cmd_config.cpp
+  cli/cmd_formats.cpp)
 target_link_libraries(chdqn-torch PRIVATE chdqn_sweep_follow chdqn_core chdqn_config chdqn_envs
                                           chdqn_version CLI11::CLI11 spdlog::spdlog
                                           nlohmann_json::nlohmann_json chdqn_options)

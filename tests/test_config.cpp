@@ -13,7 +13,9 @@
 #include "config/sweep.h"
 #include "config/yaml_config.h"
 #include "core/errors.h"
+#include "core/runtime.h"
 #include "dqn/config_schema.h"
+#include "nets/basis.h"
 #include "test_util.h"
 
 using namespace chdqn;
@@ -283,7 +285,10 @@ TEST_CASE("sweep files: seeds and overrides are checked where they are written",
 TEST_CASE("the schema: one key per field, session keys outside the fingerprint", "[config]") {
   // Every field of RunConfig and of each section struct has exactly one key.
   CHECK(config_section_children("").size() == field_count<RunConfig>() + 1);  // + config_version
-  CHECK(keys_under("network") == field_count<NetworkConfig>());
+  // network: one key per field but basis_values, which holds every registered basis' own keys.
+  std::size_t basis_keys = 0;
+  for (const BasisSpec* b : bases()) basis_keys += b->keys.size();
+  CHECK(keys_under("network") == field_count<NetworkConfig>() - 1 + basis_keys);
   CHECK(keys_under("normalizer") == field_count<NormalizerConfig>());
   CHECK(keys_under("dqn") == field_count<DqnConfig>());
   CHECK(keys_under("exploration") == field_count<ExplorationConfig>());
@@ -309,7 +314,13 @@ TEST_CASE("the schema: one key per field, session keys outside the fingerprint",
     k.set(c, *v);
     CHECK(k.get(c) == *v);
     for (const ConfigKey& other : config_keys()) {
-      if (&other != &k) CHECK(other.get(c) == other.get(base));
+      // A key that is not written (another basis' key) may follow the env: its default is.
+      if (&other != &k && other.is_written(base)) CHECK(other.get(c) == other.get(base));
+    }
+    if (!k.is_written(c)) {  // a key that means nothing here (a basis' key, another basis)
+      CHECK(to_yaml(c) == to_yaml(base));
+      CHECK(fingerprint(c) == fingerprint(base));
+      continue;
     }
     CHECK((to_yaml(c) != to_yaml(base)));
     CHECK((fingerprint(c) != fingerprint(base)) == (k.role == KeyRole::kRun));
@@ -336,6 +347,21 @@ TEST_CASE("docs/configuration.md carries the generated keys table", "[config][do
   CHECK(output == table);
   REQUIRE(test::run_cli("config keys", &output) == 0);
   CHECK_THAT(output, Catch::Contains("dqn.gamma  (number in (0, 1]; default 0.99)"));
+}
+
+TEST_CASE("docs/networks.md carries the generated bases table", "[config][docs]") {
+  const std::string doc = test::slurp(kSource / "docs/networks.md");
+  const std::string begin = "<!-- bases:begin (generated: build/chdqn config bases) -->\n";
+  const auto b = doc.find(begin);
+  const auto e = doc.find("<!-- bases:end -->");
+  REQUIRE(b != std::string::npos);
+  REQUIRE(e != std::string::npos);
+  const std::string table = doc.substr(b + begin.size(), e - b - begin.size());
+  CHECK(table == bases_table());
+  for (const BasisSpec* spec : bases()) {
+    CAPTURE(spec->name);
+    CHECK_THAT(table, Catch::Contains("| `" + std::string(spec->name) + "` |"));
+  }
 }
 
 TEST_CASE("the shipped configs load, and resolve to YAML that loads to the same config",
@@ -365,7 +391,7 @@ TEST_CASE("defaults, overrides and the fingerprint", "[config]") {
   const RunConfig c = parse_run_config("env: Acrobot-v1\nbudget: {steps: 1e5}\n", "inline",
                                        {"network.basis=chebyshev", "network.degree=8", "seed=3"});
   CHECK(c.budget.steps == 100000);
-  CHECK(c.network.basis == Basis::kChebyshev);
+  CHECK(c.network.basis == kChebyshev);
   CHECK(c.network.degree == 8);
   CHECK(c.seed == 3);
   CHECK(c.network.hidden == std::vector<int>{128, 128});  // the paper's Acrobot size
@@ -439,18 +465,18 @@ TEST_CASE("apply_model_label sets the network a label names", "[config][label]")
   NetworkConfig n;
   apply_model_label(n, "cheb6");
   CHECK(n.model == "cheb6");
-  CHECK(n.basis == Basis::kChebyshev);
+  CHECK(n.basis == kChebyshev);
   CHECK(n.degree == 6);
   apply_model_label(n, "mlp_wide8");
-  CHECK(n.basis == Basis::kNone);
+  CHECK(n.basis == kNoBasis);
   CHECK(n.match_chebyshev_parameters);
   CHECK(n.degree == 8);
   apply_model_label(n, "mlp");
-  CHECK(n.basis == Basis::kNone);
+  CHECK(n.basis == kNoBasis);
   CHECK_FALSE(n.match_chebyshev_parameters);
   for (const NetworkConfig& m :
-       {NetworkConfig{.basis = Basis::kFourierCoupled, .degree = 3},
-        NetworkConfig{.normalize_input = true}, NetworkConfig{.basis = Basis::kFourier}}) {
+       {NetworkConfig{.basis = "fourier_coupled", .degree = 3},
+        NetworkConfig{.normalize_input = true}, NetworkConfig{.basis = "fourier"}}) {
     NetworkConfig x;
     apply_model_label(x, derived_model_label(m));
     CHECK(derived_model_label(x) == derived_model_label(m));
@@ -542,7 +568,13 @@ TEST_CASE("every committed config.yaml and job.yaml loads, migrated, to the same
                                         "fourier_coupled", "mlp", "mlp_norm", "mlp_wide"});
 }
 
-TEST_CASE("a committed run reruns bit-identically from its config.yaml", "[config][results]") {
+TEST_CASE("a committed run reruns bit-identically from its config.yaml", "[config][rerun]") {
+  // The committed runs' rounding is OpenBLAS's Haswell kernels' (core/runtime.h); with other
+  // kernels the rerun is as valid but not the same bits, so the test cannot run here.
+  if (const RuntimeInfo rt = runtime_info(); !reference_blas_kernels(rt)) {
+    test::skip_binary("the BLAS is " + rt.blas_library + " with kernels '" + rt.blas_core +
+                      "', not OpenBLAS's " + kReferenceBlasCore + " kernels of the committed runs");
+  }
   const fs::path run = kSource / "results/paper10/cartpole/cheb4/seed0";
   test::TempDir out;
   std::string output;
@@ -578,7 +610,7 @@ TEST_CASE("sweeps: skip drops env/model cells, and names a bad one", "[config][s
   for (const auto& job : some.jobs) {
     ids.push_back(job.id);
     if (job.id == "cartpole/coupled") {
-      CHECK(job.runs.at(0).config.network.basis == Basis::kFourierCoupled);
+      CHECK(job.runs.at(0).config.network.basis == "fourier_coupled");
     }
   }
   std::sort(ids.begin(), ids.end());  // the plan lists jobs longest first

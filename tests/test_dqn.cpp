@@ -311,9 +311,7 @@ TEST_CASE("every network variant trains, and its members do not depend on the po
   const auto config = [&](const fs::path& out, uint64_t seed) {
     RunConfig c = cartpole(out, "cheb4");
     c.network.model = variant;
-    c.network.basis = variant == "fourier"           ? Basis::kFourier
-                      : variant == "fourier_coupled" ? Basis::kFourierCoupled
-                                                     : Basis::kNone;
+    c.network.basis = variant.starts_with("fourier") ? variant : std::string(kNoBasis);
     c.network.normalize_input = variant == "mlp_norm";
     c.network.match_chebyshev_parameters = variant == "mlp_wide";
     c.budget = {.episodes = 0, .steps = 1500};

@@ -56,8 +56,7 @@ int survival_action(const typename E::State& s) {
 
 }  // namespace
 
-TEMPLATE_TEST_CASE("spec is consistent", "[env][conformance]", CartPole, MountainCar, Acrobot,
-                   Pendulum) {
+TEMPLATE_LIST_TEST_CASE("spec is consistent", "[env][conformance]", RegisteredEnvs) {
   constexpr EnvSpec spec = TestType::kSpec;
   CHECK(spec.obs_dim == static_cast<int>(std::tuple_size_v<typename TestType::Obs>));
   CHECK(spec.obs_low.size() == static_cast<std::size_t>(spec.obs_dim));
@@ -141,8 +140,7 @@ TEST_CASE("default normaliser bounds: the values and why", "[env][conformance]")
   CHECK_FALSE(same_as_obs_space.operator()<CartPole>());
 }
 
-TEMPLATE_TEST_CASE("same seed gives the same trajectory, another seed another",
-                   "[env][conformance]", CartPole, MountainCar, Acrobot, Pendulum) {
+TEMPLATE_LIST_TEST_CASE("same seed gives the same trajectory, another seed another", "[env][conformance]", RegisteredEnvs) {
   const auto a = random_rollout<TestType>(7, 5);
   const auto b = random_rollout<TestType>(7, 5);
   const auto c = random_rollout<TestType>(8, 5);
@@ -150,8 +148,7 @@ TEMPLATE_TEST_CASE("same seed gives the same trajectory, another seed another",
   CHECK(a != c);
 }
 
-TEMPLATE_TEST_CASE("observations stay inside the spec bounds", "[env][conformance]", CartPole,
-                   MountainCar, Acrobot, Pendulum) {
+TEMPLATE_LIST_TEST_CASE("observations stay inside the spec bounds", "[env][conformance]", RegisteredEnvs) {
   Rng rng(3, Stream::kEnvReset);
   Rng actions(3, Stream::kExploration);
   TestType env;
@@ -164,8 +161,7 @@ TEMPLATE_TEST_CASE("observations stay inside the spec bounds", "[env][conformanc
   }
 }
 
-TEMPLATE_TEST_CASE("truncated exactly at the time limit", "[env][conformance]", CartPole,
-                   MountainCar, Acrobot, Pendulum) {
+TEMPLATE_LIST_TEST_CASE("truncated exactly at the time limit", "[env][conformance]", RegisteredEnvs) {
   Rng rng(11, Stream::kEnvReset);
   TestType env;
   env.reset(rng);
@@ -184,8 +180,7 @@ TEMPLATE_TEST_CASE("truncated exactly at the time limit", "[env][conformance]", 
   CHECK_FALSE(env.episode_over());
 }
 
-TEMPLATE_TEST_CASE("bad inputs throw clear errors", "[env][conformance]", CartPole, MountainCar,
-                   Acrobot, Pendulum) {
+TEMPLATE_LIST_TEST_CASE("bad inputs throw clear errors", "[env][conformance]", RegisteredEnvs) {
   Rng rng(1, Stream::kEnvReset);
   TestType env;
   env.reset(rng);

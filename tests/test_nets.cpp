@@ -25,14 +25,17 @@
 #include "dqn/resources.h"
 #include "dqn/train.h"
 #include "envs/registry.h"
-#include "nets/feature_map.h"
-#include "nets/features.h"
+#include "nets/bases/chebyshev.h"
+#include "nets/bases/fourier.h"
+#include "nets/bases/fourier_coupled.h"
+#include "nets/basis.h"
+#include "nets/input_normalizer.h"
 #include "nets/flat_parameters.h"
 #include "nets/fused_mlp.h"
-#include "nets/mlp_kernels.h"
+#include "nets/kernels/mlp_kernels.h"
 #include "nets/param_table.h"
 #include "nets/q_network.h"
-#include "nets/sgemm_haswell.h"
+#include "nets/kernels/sgemm_haswell.h"
 #include "test_util.h"
 
 using namespace chdqn;
@@ -57,7 +60,12 @@ double chebyshev_u(int n, double x) {  // second kind, U_n
   return u1;
 }
 
-QNetworkOptions cartpole_options(Basis basis, int degree, int64_t population = 1) {
+// A basis module's arguments: D state dimensions, degree N, its keys' values.
+FeatureLayerArgs layer_args(int64_t obs_dim, int64_t degree, int64_t population = 1) {
+  return {.basis = {.obs_dim = obs_dim, .degree = degree}, .population = population};
+}
+
+QNetworkOptions cartpole_options(const std::string& basis, int degree, int64_t population = 1) {
   QNetworkOptions o(4, 2);
   o.hidden({64, 64}).basis(basis).degree(degree).population(population);
   o.low({-2.4, -3.0, -0.2095, -3.5}).high({2.4, 3.0, 0.2095, 3.5});
@@ -71,7 +79,7 @@ bool same(const torch::Tensor& a, const torch::Tensor& b) { return torch::equal(
 TEST_CASE("ChebyshevLayer: T_n(x) = cos(n arccos x) on [-1, 1]", "[nets][chebyshev]") {
   const int degree = GENERATE(0, 1, 2, 4, 8);
   CAPTURE(degree);
-  ChebyshevLayer layer(degree);
+  ChebyshevLayer layer(layer_args(1, degree));
   const auto x = grid_with_ends();
   const auto phi = layer->forward(x.unsqueeze(-1));  // [201, N + 1]
   REQUIRE(phi.sizes() == torch::IntArrayRef({201, degree + 1}));
@@ -92,7 +100,7 @@ TEST_CASE("ChebyshevLayer: T_n(x) = cos(n arccos x) on [-1, 1]", "[nets][chebysh
 
 TEST_CASE("ChebyshevLayer: autograd gives dT_n/dx = n U_{n-1}(x)", "[nets][chebyshev]") {
   const int degree = 8;
-  ChebyshevLayer layer(degree);
+  ChebyshevLayer layer(layer_args(1, degree));
   auto x = torch::linspace(-0.99, 0.99, 37, torch::kFloat64).requires_grad_(true);
   const auto phi = layer->forward(x.unsqueeze(-1));  // [37, 9]
   for (int n = 0; n <= degree; ++n) {
@@ -124,7 +132,7 @@ TEST_CASE("ChebyshevLayer: autograd gives dT_n/dx = n U_{n-1}(x)", "[nets][cheby
 TEST_CASE("ChebyshevLayer: output is ordered like the paper's Phi(s)", "[nets][chebyshev]") {
   // Phi(s) = [T0(s1) .. TN(s1), T0(s2) .. TN(s2), ...]; for s = (0.5, -0.25), N = 3:
   // T(0.5) = 1, 0.5, -0.5, -1;  T(-0.25) = 1, -0.25, -0.875, 0.6875.
-  ChebyshevLayer layer(3);
+  ChebyshevLayer layer(layer_args(2, 3));
   const auto phi = layer->forward(torch::tensor({0.5F, -0.25F}));
   const auto expected = torch::tensor({1.0F, 0.5F, -0.5F, -1.0F, 1.0F, -0.25F, -0.875F, 0.6875F});
   CHECK(same(phi, expected));
@@ -132,11 +140,11 @@ TEST_CASE("ChebyshevLayer: output is ordered like the paper's Phi(s)", "[nets][c
   CHECK(layer->forward(torch::zeros({7, 2})).sizes() == torch::IntArrayRef({7, 8}));
   CHECK(layer->forward(torch::zeros({3, 7, 2})).sizes() == torch::IntArrayRef({3, 7, 8}));
   CHECK(layer->parameters().empty());
-  CHECK_THROWS_AS(ChebyshevLayer(-1), std::invalid_argument);
+  CHECK_THROWS_AS(ChebyshevLayer(layer_args(1, -1)), std::invalid_argument);
 }
 
 TEST_CASE("FourierLayer: cos(n pi (x + 1) / 2), same layout and size", "[nets][fourier]") {
-  FourierLayer layer(4);
+  FourierLayer layer(layer_args(3, 4));
   const auto x = torch::tensor({-1.0F, 0.0F, 0.3F});
   const auto phi = layer->forward(x);  // [15]
   REQUIRE(phi.size(0) == 15);
@@ -151,7 +159,7 @@ TEST_CASE("FourierLayer: cos(n pi (x + 1) / 2), same layout and size", "[nets][f
 }
 
 TEST_CASE("CoupledFourierLayer: cos(pi c . u) over every c in {0..N}^D", "[nets][fourier]") {
-  CoupledFourierLayer layer(2, 2);
+  CoupledFourierLayer layer(layer_args(2, 2));
   REQUIRE(layer->output_dim() == 9);
   const auto x = torch::tensor({{-1.0F, 0.4F}, {0.2F, -0.6F}});
   const auto phi = layer->forward(x);  // [2, 9]
@@ -168,21 +176,20 @@ TEST_CASE("CoupledFourierLayer: cos(pi c . u) over every c in {0..N}^D", "[nets]
     }
   }
   // It contains the uncoupled basis: c = (n, 0) are FourierLayer's terms of dimension 1.
-  const auto uncoupled = FourierLayer(2)->forward(x);  // [2, 6]
+  const auto uncoupled = FourierLayer(layer_args(2, 2))->forward(x);  // [2, 6]
   for (int n = 0; n <= 2; ++n) {
     CHECK(torch::allclose(phi.select(1, n * 3), uncoupled.select(1, n), 1e-6, 1e-6));
   }
   CHECK(layer->parameters().empty());
   // Population layout [K, B, D] works like any batch dimension.
   CHECK(layer->forward(torch::zeros({3, 5, 2})).sizes() == torch::IntArrayRef({3, 5, 9}));
-  CHECK(CoupledFourierLayer(4, 4)->output_dim() == 625);
-  CHECK_THROWS_AS(CoupledFourierLayer(6, 8), std::invalid_argument);  // 9^6 = 531,441
-  CHECK_THROWS_AS(CoupledFourierLayer(0, 2), std::invalid_argument);
-  CHECK(basis_feature_count(Basis::kFourierCoupled, 64, 64) > kMaxCoupledFourierFeatures);
+  CHECK(CoupledFourierLayer(layer_args(4, 4))->output_dim() == 625);
+  CHECK_THROWS_AS(CoupledFourierLayer(layer_args(6, 8)), std::invalid_argument);  // 9^6 = 531,441
+  CHECK_THROWS_AS(CoupledFourierLayer(layer_args(0, 2)), std::invalid_argument);
+  CHECK(coupled_fourier_feature_count(64, 64) > kMaxCoupledFourierFeatures);
   // CartPole, N = 4: 625 features into the paper's 64-64 MLP.
-  CHECK(QNetwork(cartpole_options(Basis::kFourierCoupled, 4))->parameters_per_member() ==
+  CHECK(QNetwork(cartpole_options("fourier_coupled", 4))->parameters_per_member() ==
         625 * 64 + 64 + 64 * 64 + 64 + 64 * 2 + 2);
-  CHECK(parse_basis(to_string(Basis::kFourierCoupled)) == Basis::kFourierCoupled);
 }
 
 TEST_CASE("InputNormalizer: maps [low, high] to [-1, 1], clamps, counts, keeps NaN",
@@ -202,23 +209,24 @@ TEST_CASE("InputNormalizer: maps [low, high] to [-1, 1], clamps, counts, keeps N
 
 TEST_CASE("QNetwork: shapes, single and batched", "[nets][qnetwork]") {
   const auto basis =
-      GENERATE(Basis::kNone, Basis::kChebyshev, Basis::kFourier, Basis::kFourierCoupled);
-  CAPTURE(to_string(basis));
+      GENERATE(as<std::string>{}, "none", "chebyshev", "fourier", "fourier_coupled");
+  CAPTURE(basis);
   QNetwork q(cartpole_options(basis, 4));
   CHECK(q->forward(torch::zeros({5, 4})).sizes() == torch::IntArrayRef({5, 2}));
   CHECK(q->forward(torch::zeros({1, 4})).sizes() == torch::IntArrayRef({1, 2}));
   CHECK(q->forward(torch::zeros({1, 5, 4})).sizes() == torch::IntArrayRef({1, 5, 2}));
-  CHECK(q->feature_dim() == (basis == Basis::kNone             ? 4
-                             : basis == Basis::kFourierCoupled ? 625
+  CHECK(q->feature_dim() == (basis == "none"             ? 4
+                             : basis == "fourier_coupled" ? 625
                                                                : 20));
-  CHECK(q->feature_dim() == basis_feature_count(basis, 4, 4));
+  CHECK(q->feature_dim() ==
+        basis_spec(basis).feature_count(make_basis_args(basis_spec(basis), 4, 4, 64)));
   QNetwork pop(cartpole_options(basis, 4, 3));
   CHECK(pop->forward(torch::zeros({3, 5, 4})).sizes() == torch::IntArrayRef({3, 5, 2}));
   CHECK_THROWS_AS(pop->forward(torch::zeros({5, 4})), std::invalid_argument);
 }
 
 TEST_CASE("QNetwork: clone() is an independent deep copy", "[nets][qnetwork]") {
-  QNetwork q(cartpole_options(Basis::kChebyshev, 4));
+  QNetwork q(cartpole_options("chebyshev", 4));
   auto target = std::dynamic_pointer_cast<QNetworkImpl>(q->clone());
   REQUIRE(target);
   const auto x = torch::rand({8, 4});
@@ -240,11 +248,11 @@ TEST_CASE("QNetwork: clone() is an independent deep copy", "[nets][qnetwork]") {
 }
 
 TEST_CASE("QNetwork: save/load round trip gives identical outputs", "[nets][qnetwork]") {
-  QNetwork q(cartpole_options(Basis::kChebyshev, 6));
+  QNetwork q(cartpole_options("chebyshev", 6));
   const auto path = (std::filesystem::temp_directory_path() / "chdqn-test-qnet.pt").string();
   torch::save(q, path);
   torch::manual_seed(123);
-  QNetwork loaded(cartpole_options(Basis::kChebyshev, 6));
+  QNetwork loaded(cartpole_options("chebyshev", 6));
   const auto x = torch::rand({16, 4}) * 4 - 2;
   CHECK_FALSE(same(q->forward(x), loaded->forward(x)));
   torch::load(loaded, path);
@@ -266,23 +274,23 @@ TEST_CASE("QNetwork: seeding", "[nets][qnetwork]") {
   };
   SECTION("the same torch::manual_seed gives identical initial weights") {
     torch::manual_seed(7);
-    QNetwork a(cartpole_options(Basis::kChebyshev, 4));
+    QNetwork a(cartpole_options("chebyshev", 4));
     torch::manual_seed(7);
-    QNetwork b(cartpole_options(Basis::kChebyshev, 4));
+    QNetwork b(cartpole_options("chebyshev", 4));
     torch::manual_seed(8);
-    QNetwork c(cartpole_options(Basis::kChebyshev, 4));
+    QNetwork c(cartpole_options("chebyshev", 4));
     CHECK(equal(params(a), params(b)));
     CHECK_FALSE(equal(params(a), params(c)));
   }
   SECTION("initialize(seeds) is reproducible and per member") {
-    QNetwork a(cartpole_options(Basis::kNone, 0));
-    QNetwork b(cartpole_options(Basis::kNone, 0));
+    QNetwork a(cartpole_options("none", 0));
+    QNetwork b(cartpole_options("none", 0));
     const std::vector<uint64_t> s1 = {11};
     a->initialize(s1);
     b->initialize(s1);
     CHECK(equal(params(a), params(b)));
     // Member k of a population is initialised exactly like a single network with its seed.
-    QNetwork pop(cartpole_options(Basis::kNone, 0, 3));
+    QNetwork pop(cartpole_options("none", 0, 3));
     const std::vector<uint64_t> seeds = {5, 11, 17};
     pop->initialize(seeds);
     const auto pp = params(pop);
@@ -291,7 +299,7 @@ TEST_CASE("QNetwork: seeding", "[nets][qnetwork]") {
     CHECK_FALSE(torch::equal(pp[0][0], ap[0][0]));
   }
   SECTION("LibTorch's default Linear init range: U(-1/sqrt(fan_in), 1/sqrt(fan_in))") {
-    QNetwork q(cartpole_options(Basis::kChebyshev, 4));
+    QNetwork q(cartpole_options("chebyshev", 4));
     const auto named = q->named_parameters();
     const double bound = 1.0 / std::sqrt(20.0);
     CHECK(named["fc0.weight"].abs().max().item<double>() <= bound);
@@ -302,7 +310,7 @@ TEST_CASE("QNetwork: seeding", "[nets][qnetwork]") {
 
 TEST_CASE("QNetwork: a population member computes exactly what a single network does",
           "[nets][qnetwork][population]") {
-  const auto basis = GENERATE(Basis::kNone, Basis::kChebyshev);
+  const auto basis = GENERATE(as<std::string>{}, "none", "chebyshev");
   QNetwork single(cartpole_options(basis, 4, 1));
   QNetwork pop(cartpole_options(basis, 4, 4));
   const std::vector<uint64_t> seeds = {1, 2, 3, 4};
@@ -334,15 +342,15 @@ TEST_CASE("QNetwork: parameter counts follow the analytic formula", "[nets][para
   for (const auto& row : paper_parameter_table()) {
     if (row.env_id == "CartPole-v1") CHECK_FALSE(row.differs());
   }
-  QNetwork pop(cartpole_options(Basis::kChebyshev, 4, 5));
+  QNetwork pop(cartpole_options("chebyshev", 4, 5));
   CHECK(pop->parameters_per_member() == 5634);
 }
 
 TEST_CASE("QNetwork: non-finite input is visible in the output", "[nets][qnetwork]") {
   const float nan = std::numeric_limits<float>::quiet_NaN();
   const float inf = std::numeric_limits<float>::infinity();
-  QNetwork cheb(cartpole_options(Basis::kChebyshev, 4));
-  QNetwork mlp(cartpole_options(Basis::kNone, 0));
+  QNetwork cheb(cartpole_options("chebyshev", 4));
+  QNetwork mlp(cartpole_options("none", 0));
   const auto bad = torch::tensor({{0.0F, nan, 0.0F, 0.0F}, {inf, 0.0F, 0.0F, 0.0F}});
   // NaN is not clamped away by the normaliser; +inf is (it is a legal, if extreme, value).
   CHECK_FALSE(torch::isfinite(cheb->forward(bad)[0]).all().item<bool>());
@@ -352,7 +360,7 @@ TEST_CASE("QNetwork: non-finite input is visible in the output", "[nets][qnetwor
 TEST_CASE("controls: mlp_norm sees the normalised input, mlp_wide matches Ch-DQN's capacity",
           "[nets][controls]") {
   SECTION("mlp_norm: basis none + normalize_input") {
-    QNetworkOptions o = cartpole_options(Basis::kNone, 0);
+    QNetworkOptions o = cartpole_options("none", 0);
     o.normalize_input(true);
     QNetwork q(o);
     CHECK(q->uses_normalizer());
@@ -360,7 +368,7 @@ TEST_CASE("controls: mlp_norm sees the normalised input, mlp_wide matches Ch-DQN
     const auto x = torch::tensor({{2.4F, 6.0F, 0.0F, -3.5F}});
     CHECK(torch::equal(q->features(x), torch::tensor({{1.0F, 1.0F, 0.0F, -1.0F}})));
     CHECK(count_parameters(*q) == 4610);  // the same network as the MLP
-    QNetwork raw(cartpole_options(Basis::kNone, 0));
+    QNetwork raw(cartpole_options("none", 0));
     CHECK_FALSE(raw->uses_normalizer());
     CHECK(torch::equal(raw->features(x), x));
   }
@@ -371,7 +379,7 @@ TEST_CASE("controls: mlp_norm sees the normalised input, mlp_wide matches Ch-DQN
         RunConfig c = default_run_config(env);
         c.network.degree = degree;
         RunConfig cheb = c;
-        cheb.network.basis = Basis::kChebyshev;
+        cheb.network.basis = "chebyshev";
         c.network.match_chebyshev_parameters = true;
         const int w = matched_mlp_width(c, degree);
         const int64_t target = count_network_parameters(cheb);
@@ -397,18 +405,18 @@ namespace {
 
 struct Variant {
   const char* name;
-  Basis basis;
+  std::string basis;
   bool normalize_input;
   int degree;
 };
 
 // Every feature map a QNetwork can have (fourier_coupled at N = 2 keeps it small: 81 features).
-const std::vector<Variant> kVariants = {{"none", Basis::kNone, false, 4},
-                                        {"normalize_input", Basis::kNone, true, 4},
-                                        {"chebyshev", Basis::kChebyshev, false, 4},
-                                        {"chebyshev N=8", Basis::kChebyshev, false, 8},
-                                        {"fourier", Basis::kFourier, false, 4},
-                                        {"fourier_coupled", Basis::kFourierCoupled, false, 2}};
+const std::vector<Variant> kVariants = {{"none", "none", false, 4},
+                                        {"normalize_input", "none", true, 4},
+                                        {"chebyshev", "chebyshev", false, 4},
+                                        {"chebyshev N=8", "chebyshev", false, 8},
+                                        {"fourier", "fourier", false, 4},
+                                        {"fourier_coupled", "fourier_coupled", false, 2}};
 
 QNetwork make_network(const Variant& v, int64_t population, NetworkImplementation impl) {
   QNetworkOptions o = cartpole_options(v.basis, v.degree, population);
@@ -507,39 +515,61 @@ bool same_bits(const std::vector<float>& a, const std::vector<float>& b) {
 
 }  // namespace
 
-TEST_CASE("fast implementation: sgemm_haswell gives OpenBLAS's Haswell sgemm bits",
-          "[nets][fast]") {
-  if (!sgemm_haswell::supported() || !openblas_haswell()) {
-    WARN("no AVX-512 or not OpenBLAS 0.3.21 with Haswell kernels: the emulation is not used here");
-    return;
-  }
-  set_compute_threads(1);  // one BLAS thread: the only case the emulation covers
-  std::mt19937 gen(7);
-  std::normal_distribution<float> normal;
-  auto fill = [&](std::vector<float>& v) {
-    for (float& x : v) x = normal(gen) * std::exp2(static_cast<float>(gen() % 16) - 8.0F);
-  };
-  // The networks' shapes (batch 64 or 1; 2-625 features; 64 / 128 hidden; 2-5 actions), the
-  // driver's blocking edges (contraction above Q = 320 and 2 Q, rows above P = 320), and random.
+// The products the emulation is checked on: the networks' shapes (batch 64 or 1; 2-625
+// features; 64 / 128 hidden; 2-5 actions), the driver's blocking edges (contraction above Q =
+// 320 and 2 Q, rows above P = 320), and random ones.
+std::vector<std::array<int64_t, 3>> emulation_shapes(std::mt19937& gen) {
   std::vector<std::array<int64_t, 3>> shapes = {
       {64, 2, 64},   {64, 10, 64},  {64, 64, 64}, {64, 64, 3},   {64, 54, 128}, {64, 128, 128},
       {64, 128, 3},  {64, 625, 64}, {64, 64, 5},  {1, 64, 3},    {1, 54, 128},  {1, 625, 64},
       {64, 321, 17}, {64, 641, 24}, {64, 700, 9}, {20, 30, 333}, {70, 12, 700}, {64, 6, 128}};
   std::uniform_int_distribution<int64_t> size(1, 140), depth(1, 700);
   for (int t = 0; t < 150; ++t) shapes.push_back({size(gen), depth(gen), size(gen)});
-  for (const auto& [m, k, n] : shapes) {
+  return shapes;
+}
+
+TEST_CASE("sgemm_haswell: gemm_scalar (no AVX-512 needed) gives OpenBLAS's Haswell sgemm bits",
+          "[nets][fast][gemm_scalar]") {
+  if (!openblas_haswell()) test::skip_binary("not OpenBLAS 0.3.21 with its Haswell kernels");
+  set_compute_threads(1);
+  std::mt19937 gen(7);
+  std::normal_distribution<float> normal;
+  auto fill = [&](std::vector<float>& v) {
+    for (float& x : v) x = normal(gen) * std::exp2(static_cast<float>(gen() % 16) - 8.0F);
+  };
+  for (const auto& [m, k, n] : emulation_shapes(gen)) {
+    CAPTURE(m, k, n);
+    std::vector<float> a(m * k), w(k * n), bias(n);
+    fill(a), fill(w), fill(bias);
+    std::vector<float> expected(m * n), scalar(m * n);
+    for (int64_t i = 0; i < m; ++i) std::copy_n(bias.data(), n, expected.data() + i * n);
+    blas_sgemm('N', 'N', n, m, k, w.data(), n, a.data(), k, 1.0F, expected.data(), n);
+    sgemm_haswell::gemm_scalar(m, n, k, a.data(), k, 1, w.data(), n, bias.data(), scalar.data());
+    CHECK(same_bits(scalar, expected));
+  }
+}
+
+TEST_CASE("fast implementation: sgemm_haswell gives OpenBLAS's Haswell sgemm bits",
+          "[nets][fast][avx512]") {
+  if (!sgemm_haswell::supported()) test::skip_binary("no AVX-512: the emulation is not used here");
+  if (!openblas_haswell()) test::skip_binary("not OpenBLAS 0.3.21 with its Haswell kernels");
+  set_compute_threads(1);  // one BLAS thread: the only case the emulation covers
+  std::mt19937 gen(7);
+  std::normal_distribution<float> normal;
+  auto fill = [&](std::vector<float>& v) {
+    for (float& x : v) x = normal(gen) * std::exp2(static_cast<float>(gen() % 16) - 8.0F);
+  };
+  for (const auto& [m, k, n] : emulation_shapes(gen)) {
     CAPTURE(m, k, n);
     std::vector<float> a(m * k), w(k * n), bias(n), g(m * n);
     fill(a), fill(w), fill(bias), fill(g);
     // Forward, baddbmm(bias, a, w): sgemm("N", "N", n, m, k, w, a) on a bias-filled result.
-    std::vector<float> expected(m * n), mine(m * n), scalar(m * n);
+    std::vector<float> expected(m * n), mine(m * n);
     for (int64_t i = 0; i < m; ++i) std::copy_n(bias.data(), n, expected.data() + i * n);
     blas_sgemm('N', 'N', n, m, k, w.data(), n, a.data(), k, 1.0F, expected.data(), n);
     const auto forward = sgemm_haswell::make_plan(m, n);
     sgemm_haswell::gemm(forward, k, a.data(), k, 1, w.data(), n, bias.data(), mine.data());
-    sgemm_haswell::gemm_scalar(m, n, k, a.data(), k, 1, w.data(), n, bias.data(), scalar.data());
     CHECK(same_bits(mine, expected));
-    CHECK(same_bits(scalar, expected));
     // Weight gradient a^T g: sgemm("N", "T", n, k, m, g, a), beta = 0.
     std::vector<float> gw_expected(k * n), gw(k * n);
     blas_sgemm('N', 'T', n, k, m, g.data(), n, a.data(), k, 0.0F, gw_expected.data(), n);
@@ -643,26 +673,26 @@ TEST_CASE("fast implementation: the bias gradient's sum is LibTorch's, in its or
   CHECK(fused_mlp_sum_vec_size() > 0);
 }
 
-TEST_CASE("fast implementation: FeatureMap is the tensor feature map", "[nets][fast]") {
+TEST_CASE("fast implementation: the plain-loop features are the tensor feature map",
+          "[nets][fast]") {
   for (const auto& v : kVariants) {
     CAPTURE(v.name);
     QNetwork ref = make_network(v, 1, NetworkImplementation::kReference);
+    QNetwork fast = make_network(v, 1, NetworkImplementation::kFast);
     const auto obs = cartpole_states(1, 500).squeeze(0);  // [500, 4]
     const FeatureBatch expected = ref->features_with_stats(obs);
-    auto phi = torch::empty({500, ref->feature_dim()});
+    torch::InferenceMode guard;
+    const FeatureBatch loops = fast->features_with_stats(obs);
+    CHECK(same(loops.clamped, expected.clamped));
+    CHECK(same(loops.features, expected.features));  // the same float operations: bit-identical
+    std::vector<float> phi(static_cast<std::size_t>(500 * ref->feature_dim()));
     std::vector<int64_t> clamped(500);
-    FeatureMap map(FeatureMapOptions{.basis = v.basis,
-                                     .obs_dim = 4,
-                                     .degree = v.degree,
-                                     .normalize = v.normalize_input,
-                                     .low = ref->options.low(),
-                                     .high = ref->options.high()});
-    REQUIRE(map.feature_dim() == ref->feature_dim());
     for (int64_t i = 0; i < 500; ++i) {
-      clamped[i] = map.compute(obs[i].data_ptr<float>(), phi[i].data_ptr<float>());
+      fast->features_into(obs[i].data_ptr<float>(), phi.data() + i * ref->feature_dim(),
+                          clamped.data() + i);
     }
     CHECK(same(torch::tensor(clamped), expected.clamped));
-    CHECK(same(phi, expected.features));  // the same float operations: bit-identical
+    CHECK(same(torch::tensor(phi).reshape({500, ref->feature_dim()}), expected.features));
   }
   // Non-finite states: NaN propagates and counts as clamped, +-inf clamps.
   const float nan = std::numeric_limits<float>::quiet_NaN();
@@ -723,9 +753,9 @@ TEST_CASE("fast implementation: FeatureMap is the tensor feature map", "[nets][f
     }
   }
   // The frequency tables are the layers' buffers.
-  CHECK(same(torch::tensor(fourier_frequencies(6)), FourierLayer(6)->frequencies));
+  CHECK(same(torch::tensor(fourier_frequencies(6)), FourierLayer(layer_args(1, 6))->frequencies));
   CHECK(same(torch::tensor(coupled_fourier_frequencies(3, 2)).reshape({3, 27}),
-             CoupledFourierLayer(3, 2)->frequencies));
+             CoupledFourierLayer(layer_args(3, 2))->frequencies));
 }
 
 TEST_CASE("fast implementation: the same Q-values and gradients as the reference", "[nets][fast]") {

@@ -420,8 +420,7 @@ TEST_CASE("a full disk (a 632 KB tmpfs): exit 1, summary failed, no temporaries,
           "[runs][cli][disk][tmpfs]") {
   // Needs a private mount namespace (root, or CAP_SYS_ADMIN): skipped where that is refused.
   if (std::system("unshare -m true >/dev/null 2>&1") != 0) {
-    WARN("skipped: cannot create a mount namespace here (unshare -m)");
-    return;
+    test::skip_binary("cannot create a mount namespace here (unshare -m)");
   }
   const Reference& ref = reference();
   test::TempDir tmp;
@@ -438,8 +437,7 @@ TEST_CASE("a full disk (a 632 KB tmpfs): exit 1, summary failed, no temporaries,
   const int status = std::system(("unshare -m sh " + (tmp / "run.sh")).c_str());
   const int code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   if (code == 77) {
-    WARN("skipped: cannot mount a tmpfs here");
-    return;
+    test::skip_binary("cannot mount a tmpfs here");
   }
   const std::string log = test::slurp(tmp / "log.txt");
   INFO(log);
@@ -590,25 +588,25 @@ TEST_CASE(
     "[runs][options]") {
   const LossKind loss = GENERATE(LossKind::kMse, LossKind::kHuber);
   const double max_grad_norm = GENERATE(0.0, 10.0);
-  const Basis basis =
-      GENERATE(Basis::kNone, Basis::kChebyshev, Basis::kFourier, Basis::kFourierCoupled);
+  const std::string basis =
+      GENERATE(as<std::string>{}, "none", "chebyshev", "fourier", "fourier_coupled");
   // Shaping needs a height: MountainCar (track height) and Acrobot (tip height).
   const ShapingKind shaping =
       GENERATE(ShapingKind::kNone, ShapingKind::kHeightBonus, ShapingKind::kPotential);
   const std::string env = shaping == ShapingKind::kNone          ? "CartPole-v1"
                           : shaping == ShapingKind::kHeightBonus ? "MountainCar-v0"
                                                                  : "Acrobot-v1";
-  CAPTURE(to_string(loss), max_grad_norm, static_cast<int>(basis), to_string(shaping), env);
+  CAPTURE(to_string(loss), max_grad_norm, basis, to_string(shaping), env);
   test::TempDir tmp;
   RunConfig c = default_run_config(env);
   c.out_dir = tmp.path().string();
   c.run_name = "run";
   c.network.basis = basis;
   // fourier_coupled: (N+1)^D features, 3^6 = 729 on Acrobot
-  c.network.degree = basis == Basis::kFourierCoupled ? 2 : 3;
-  c.network.model = basis == Basis::kNone        ? "mlp"
-                    : basis == Basis::kChebyshev ? "cheb3"
-                    : basis == Basis::kFourier   ? "fourier"
+  c.network.degree = basis == "fourier_coupled" ? 2 : 3;
+  c.network.model = basis == kNoBasis        ? "mlp"
+                    : basis == kChebyshev ? "cheb3"
+                    : basis == "fourier"   ? "fourier"
                                                  : "fourier_coupled";
   c.network.hidden = {32};
   c.dqn.loss = loss;
@@ -769,7 +767,7 @@ RunConfig small_cartpole(const fs::path& out) {
   c.out_dir = out.string();
   c.run_name = "run";
   c.network.hidden = {16};
-  c.network.basis = Basis::kChebyshev;
+  c.network.basis = kChebyshev;
   c.network.model = "cheb4";
   c.dqn.learning_starts = 100;
   c.dqn.replay_capacity = 500;  // wraps: the cursor is not at the end

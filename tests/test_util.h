@@ -13,6 +13,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdio>
 #include <chrono>
 #include <functional>
 #include <thread>
@@ -33,6 +34,15 @@ inline const std::string kBinary = [] {
   const char* other = std::getenv("CHDQN_TEST_BINARY");
   return other != nullptr && *other != 0 ? std::string(other) : std::string(CHDQN_BINARY);
 }();
+
+// Ends the test binary with ctest's "skipped" (exit 77, the SKIP_RETURN_CODE of the ctest
+// groups whose tests can be impossible here: tests/CMakeLists.txt) after saying why. Catch2 v2
+// has no skip, and a WARN and return would count as a pass. Such a test is alone in its group.
+[[noreturn]] inline void skip_binary(const std::string& why) {
+  std::printf("SKIPPED: %s\n", why.c_str());
+  std::fflush(stdout);
+  std::_Exit(77);
+}
 
 // A new empty directory under the system temp dir, removed when the object goes away.
 class TempDir {

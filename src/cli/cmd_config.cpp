@@ -1,6 +1,8 @@
 // chdqn config keys [--format md|text]
 //   Every config key: its allowed values, default and meaning, from the one schema the parser,
 //   the validator and the resolved config.yaml use (docs/configuration.md carries the md table).
+// chdqn config bases
+//   The registered feature bases (nets/bases/): docs/configuration.md's "Bases" table.
 // chdqn config resolve --config FILE [--set key.path=value ...]
 //   Prints the resolved config a run would use (every key, the current config_version; an older
 //   file migrated), or the config error (exit 2). Nothing is written.
@@ -22,6 +24,8 @@ Command add_config_command(CLI::App& app) {
   keys->add_option("--format", *format, "md (docs/configuration.md's table) or text")
       ->check(CLI::IsMember({"md", "text"}));
 
+  auto* bases = cmd->add_subcommand("bases", "The registered feature bases (Markdown)");
+
   auto* resolve = cmd->add_subcommand("resolve", "Print the resolved config.yaml a run would use");
   struct ResolveArgs {
     std::string config;
@@ -31,7 +35,11 @@ Command add_config_command(CLI::App& app) {
   resolve->add_option("--config", a->config, "run config YAML")->required();
   resolve->add_option("--set", a->sets, "override a key: --set dqn.learning_rate=5e-4");
 
-  return {cmd, [keys, format, resolve, a]() {
+  return {cmd, [keys, format, bases, resolve, a]() {
+            if (bases->parsed()) {
+              fmt::print("{}", bases_table());
+              return kExitOk;
+            }
             if (keys->parsed()) {
               fmt::print("{}", config_keys_table(*format == "md" ? KeysFormat::kMarkdown
                                                                  : KeysFormat::kText));

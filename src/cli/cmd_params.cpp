@@ -6,6 +6,8 @@
 #include "cli/commands.h"
 #include "dqn/config.h"
 #include "dqn/resources.h"
+#include "envs/registry.h"
+#include "nets/basis.h"
 #include "nets/param_table.h"
 
 namespace chdqn::cli {
@@ -44,11 +46,28 @@ Command add_params_command(CLI::App& app) {
                 RunConfig wide = default_run_config(env);
                 wide.network.degree = degree;
                 RunConfig cheb = wide;
-                cheb.network.basis = Basis::kChebyshev;
+                cheb.network.basis = kChebyshev;
                 wide.network.match_chebyshev_parameters = true;
                 fmt::print("| {} | mlp_wide (N={}) | {} | {} | {} |\n", env, degree,
                            matched_mlp_width(wide, degree), network_parameters(wide),
                            network_parameters(cheb));
+              }
+            }
+            // Every registered basis (nets/bases/) at N = 4 with its keys' defaults, and with
+            // network.layer_norm: what a run of it trains (docs/networks.md, "Bases").
+            fmt::print("\n| env | basis | label | phi | replay stores | parameters | with layer_norm |\n");
+            fmt::print("|---|---|---|---:|---:|---:|---:|\n");
+            for (const auto id : kEnvIds) {
+              for (const BasisSpec* b : bases()) {
+                RunConfig c = default_run_config(std::string(id));
+                c.network.basis = b->name;
+                RunConfig ln = c;
+                ln.network.layer_norm = true;
+                const int64_t obs = env_spec(id).obs_dim;
+                fmt::print("| {} | {} | {} | {} | {} | {} | {} |\n", id, b->name,
+                           derived_model_label(c.network), feature_dim(c, obs),
+                           stored_feature_dim(c, obs), network_parameters(c),
+                           network_parameters(ln));
               }
             }
             return kExitOk;

@@ -73,6 +73,14 @@ int run_train(const TrainArgs& a) {
       members.push_back(make_member(c));
     }
     set_compute_threads(base.threads);  // process-wide, so here at the edge
+    if (const RuntimeInfo rt = runtime_info(); rt.blas_kind == "openblas" &&
+                                               !reference_blas_kernels(rt) && !a.quiet) {
+      spdlog::warn(
+          "OpenBLAS runs its {} kernels, not the {} kernels the committed runs were made with: "
+          "the results are as valid but not bit-identical to them (OPENBLAS_CORETYPE={} "
+          "reproduces them; docs/performance.md, \"Bit-identity\")",
+          rt.blas_core, kReferenceBlasCore, kReferenceBlasCore);
+    }
     result = train(members,
                    TrainOptions{.resume = a.resume, .overwrite = a.overwrite, .quiet = a.quiet});
   } catch (const ConfigError& e) {

@@ -96,5 +96,6 @@ Command add_train_command(CLI::App& app);
 Command add_sweep_command(CLI::App& app);
 Command add_bench_command(CLI::App& app);
 Command add_config_command(CLI::App& app);
+Command add_formats_command(CLI::App& app);
 
 }  // namespace chdqn::cli

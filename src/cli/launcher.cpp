@@ -1,7 +1,7 @@
 // chdqn: starts chdqn-torch (the program, next to this file) with SIGINT, SIGTERM and SIGHUP
 // blocked.
 //
-// LibTorch takes 0.2 s to seconds (on a loaded machine) to load and initialise before main()
+// LibTorch takes about a second (more on a loaded machine; docs/performance.md) to load and initialise before main()
 // runs; a SIGTERM in that window would kill the process with the default action (exit 143)
 // instead of reaching the handler that makes `chdqn train` exit 3. This launcher uses only libc,
 // so it blocks the three signals within a millisecond of exec; the mask survives execv, a signal

@@ -36,6 +36,7 @@ int main(int argc, char** argv) {
   const std::vector<Command> commands = {
       add_replay_command(app), add_params_command(app), add_train_command(app),
       add_sweep_command(app),  add_bench_command(app),  add_config_command(app),
+      add_formats_command(app),
   };
 
   try {

@@ -125,6 +125,17 @@ RunConfig from_tree(const YAML::Node& root, const TreeSource& src) {
   for (const ConfigKey& k : config_keys()) {
     if (const YAML::Node n = find_node(root, k.path)) k.set(c, read_value(k, n, src));
   }
+  // Keys given where they mean nothing (a basis' own key for another basis) are refused, not
+  // ignored.
+  for (const ConfigKey& k : config_keys()) {
+    if (!k.refused) continue;
+    if (const YAML::Node n = find_node(root, k.path)) {
+      if (const std::string why = k.refused(c); !why.empty()) throw src.error_at(n, k.path, why);
+    }
+  }
+  // Every key of the selected basis held (defaults filled in), so a config and the one its
+  // resolved YAML loads to are equal.
+  c.network.basis_values = canonical_basis_values(c);
   return c;
 }
 
@@ -281,6 +292,7 @@ YAML::Node tree(const RunConfig& c, bool for_fingerprint) {
   YAML::Node root(YAML::NodeType::Map);
   for (const ConfigKey& k : config_keys()) {
     if (for_fingerprint && k.role != KeyRole::kRun) continue;
+    if (!k.is_written(c)) continue;
     const auto parts = split_key_path(k.path);
     YAML::Node node = root;
     for (std::size_t i = 0; i + 1 < parts.size(); ++i) {

@@ -21,6 +21,7 @@ enum class Stream : std::uint64_t {
   kReplay = 4,
   kEvalReset = 5,
   kEvalPoint = 6,  // fixed-step evaluation points: one substream per point
+  kBasis = 7,      // a feature basis' own random draws (random_fourier's B, a learned basis' init)
 };
 
 class Rng {

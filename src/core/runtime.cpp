@@ -93,10 +93,18 @@ RuntimeInfo runtime_info() {
   if (auto* fn = reinterpret_cast<GetFn>(dlsym(RTLD_DEFAULT, "openblas_get_num_threads"))) {
     info.blas_threads = fn();
   }
+  using NameFn = char* (*)();
+  if (auto* fn = reinterpret_cast<NameFn>(dlsym(RTLD_DEFAULT, "openblas_get_corename"))) {
+    if (const char* name = fn()) info.blas_core = name;
+  }
   info.torch_threads = at::get_num_threads();
   info.torch_interop_threads = at::get_num_interop_threads();
   info.torch_version = TORCH_VERSION;
   return info;
+}
+
+bool reference_blas_kernels(const RuntimeInfo& info) {
+  return info.blas_kind == "openblas" && info.blas_core == kReferenceBlasCore;
 }
 
 }  // namespace chdqn

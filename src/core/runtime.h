@@ -11,6 +11,10 @@ namespace chdqn {
 struct RuntimeInfo {
   std::string blas_library;  // resolved path of the loaded libblas (or "not loaded")
   std::string blas_kind;     // "openblas", "reference", or "other"
+  // OpenBLAS's kernels (openblas_get_corename: "Haswell", "Cooperlake", ...), "" if not
+  // OpenBLAS. They fix the rounding: the committed runs were made with the Haswell kernels
+  // (the machines set OPENBLAS_CORETYPE=Haswell), and rerun bit-identically only with them.
+  std::string blas_core;
   int blas_threads = -1;     // openblas_get_num_threads(), -1 if unknown
   int torch_threads = -1;    // at::get_num_threads()
   int torch_interop_threads = -1;
@@ -27,6 +31,10 @@ void configure_allocator();
 void set_compute_threads(int threads);
 
 RuntimeInfo runtime_info();
+
+// The kernels the committed runs were made with, and whether this process uses them.
+inline constexpr const char* kReferenceBlasCore = "Haswell";
+bool reference_blas_kernels(const RuntimeInfo& info);
 
 // An exception as one line: LibTorch's c10::Error without its backtrace, std::bad_alloc as
 // "out of memory".

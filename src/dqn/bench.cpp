@@ -106,7 +106,7 @@ void adam_levers(const std::function<void(const BenchResult&)>& report, int reps
   for (const char* model : {"mlp", "cheb4"}) {
     QNetworkOptions o(4, 2);
     if (std::string(model) == "cheb4") {
-      o.basis(Basis::kChebyshev).degree(4).low({-1, -1, -1, -1}).high({1, 1, 1, 1});
+      o.basis(std::string(kChebyshev)).degree(4).low({-1, -1, -1, -1}).high({1, 1, 1, 1});
     }
     QNetwork a(o);
     auto b = std::dynamic_pointer_cast<QNetworkImpl>(a->clone());
@@ -126,7 +126,7 @@ void adam_levers(const std::function<void(const BenchResult&)>& report, int reps
 // sampled states, every gradient step) vs once per env step (one observation).
 void feature_levers(const std::function<void(const BenchResult&)>& report, int reps) {
   QNetwork q(QNetworkOptions(4, 2)
-                 .basis(Basis::kChebyshev)
+                 .basis(std::string(kChebyshev))
                  .degree(4)
                  .low({-2.4, -3, -0.21, -3.5})
                  .high({2.4, 3, 0.21, 3.5}));

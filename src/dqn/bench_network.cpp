@@ -40,7 +40,7 @@
 #include "envs/registry.h"
 #include "nets/flat_parameters.h"
 #include "nets/fused_mlp.h"
-#include "nets/mlp_kernels.h"
+#include "nets/kernels/mlp_kernels.h"
 #include "nets/q_network.h"
 
 namespace chdqn {

@@ -13,6 +13,7 @@
 #include "core/errors.h"
 #include "dqn/config_schema.h"
 #include "envs/registry.h"
+#include "dqn/resources.h"
 #include "nets/param_table.h"
 
 namespace chdqn {
@@ -41,34 +42,55 @@ std::string short_env_name(const std::string& env_id) {
 namespace {
 
 // The networks a label can name: a family, then N (network.degree) where the family has one,
-// then optionally "_" and anything. First match wins, so longer names come first.
+// then "_ln" for a network with layer_norm, then optionally "_" and anything. The MLP's four
+// families (basis none and its two control flags) are here; every other family is a
+// registered basis' label (nets/basis.h). Longer names are tried first.
 struct ModelFamily {
-  std::string_view name;
-  Basis basis;
-  bool normalize_input;
-  bool match_chebyshev_parameters;
-  bool has_degree;
+  std::string name;
+  std::string basis;
+  bool normalize_input = false;
+  bool match_chebyshev_parameters = false;
+  bool has_degree = false;
 };
 
-constexpr std::array<ModelFamily, 7> kModelFamilies = {{
-    {"mlp_norm_wide", Basis::kNone, true, true, true},
-    {"mlp_norm", Basis::kNone, true, false, false},
-    {"mlp_wide", Basis::kNone, false, true, true},
-    {"mlp", Basis::kNone, false, false, false},
-    {"fourier_coupled", Basis::kFourierCoupled, false, false, true},
-    {"fourier", Basis::kFourier, false, false, true},
-    {"cheb", Basis::kChebyshev, false, false, true},
-}};
+const std::vector<ModelFamily>& model_families() {
+  static const std::vector<ModelFamily> kFamilies = [] {
+    std::vector<ModelFamily> f = {
+        {"mlp_norm_wide", std::string(kNoBasis), true, true, true},
+        {"mlp_norm", std::string(kNoBasis), true, false, false},
+        {"mlp_wide", std::string(kNoBasis), false, true, true},
+        {"mlp", std::string(kNoBasis), false, false, false},
+    };
+    for (const BasisSpec* b : bases()) {
+      if (b->name == kNoBasis) continue;
+      f.push_back({std::string(b->label), std::string(b->name), false, false, b->uses_degree});
+    }
+    std::stable_sort(f.begin(), f.end(), [](const ModelFamily& x, const ModelFamily& y) {
+      return x.name.size() > y.name.size();
+    });
+    return f;
+  }();
+  return kFamilies;
+}
 
-constexpr std::string_view kLabelGrammar =
-    "mlp, mlp_norm, mlp_wide[N], mlp_norm_wide[N], cheb[N], fourier[N] or fourier_coupled[N], "
-    "optionally followed by _<anything>";
+std::string label_grammar() {
+  std::string families;
+  for (const ModelFamily& f : model_families()) {
+    if (!families.empty()) families += ", ";
+    families += f.name + (f.has_degree ? "[N]" : "");
+  }
+  return families + ", then _ln for a network with layer_norm, optionally followed by _<anything>";
+}
+
+constexpr std::string_view kLayerNormTag = "_ln";
 
 // What a label says about the network: nothing (a free label such as "baseline"), a family
-// (with a degree or not), or a problem (it begins like a family name but is not one).
+// (with a degree or not, with LayerNorm or not), or a problem (it begins like a family name
+// but is not one).
 struct LabelClaim {
   const ModelFamily* family = nullptr;  // nullptr: a free label
   std::optional<int> degree;
+  bool layer_norm = false;
   std::string problem;
 };
 
@@ -80,14 +102,14 @@ std::string lower(std::string_view s) {
 
 LabelClaim parse_label(const std::string& label) {
   const std::string low = lower(label);
-  for (const ModelFamily& f : kModelFamilies) {
+  for (const ModelFamily& f : model_families()) {
     if (!low.starts_with(f.name)) continue;
     LabelClaim claim{.family = &f};
     const auto malformed = [&](const std::string& why) {
       claim.problem = fmt::format(
-          "'{}' begins like a derived label but {}; a label beginning with mlp, cheb or fourier "
-          "must be {}",
-          label, why, kLabelGrammar);
+          "'{}' begins like a derived label but {}; a label beginning with a network family must "
+          "be {}",
+          label, why, label_grammar());
       return claim;
     };
     if (low != label) return malformed(fmt::format("is not lower case ('{}')", low));
@@ -102,6 +124,7 @@ LabelClaim parse_label(const std::string& label) {
       if (digits > 2) return malformed("its degree has more than two digits");
       claim.degree = std::stoi(rest.substr(0, digits));
     }
+    claim.layer_norm = tail == kLayerNormTag || tail.starts_with(std::string(kLayerNormTag) + "_");
     return claim;
   }
   return {};
@@ -109,22 +132,23 @@ LabelClaim parse_label(const std::string& label) {
 
 // The family a network belongs to (basis, and for basis none its two control flags).
 const ModelFamily& family_of(const NetworkConfig& n) {
-  for (const ModelFamily& f : kModelFamilies) {
+  for (const ModelFamily& f : model_families()) {
     if (f.basis != n.basis) continue;
-    if (n.basis != Basis::kNone) return f;
+    if (n.basis != kNoBasis) return f;
     if (f.normalize_input == n.normalize_input &&
         f.match_chebyshev_parameters == n.match_chebyshev_parameters) {
       return f;
     }
   }
-  return kModelFamilies[3];  // unreachable: every combination has a family
+  throw std::logic_error(fmt::format("no model family for basis '{}'", n.basis));
 }
 
 }  // namespace
 
 std::string derived_model_label(const NetworkConfig& network) {
   const ModelFamily& f = family_of(network);
-  return f.has_degree ? fmt::format("{}{}", f.name, network.degree) : std::string(f.name);
+  return (f.has_degree ? fmt::format("{}{}", f.name, network.degree) : f.name) +
+         (network.layer_norm ? std::string(kLayerNormTag) : "");
 }
 
 std::string model_label(const NetworkConfig& network) {
@@ -137,11 +161,17 @@ std::string model_label_problem(const NetworkConfig& network, const std::string&
   if (claim.family == nullptr) return "";
   const ModelFamily& f = family_of(network);
   const bool same_family = claim.family == &f;
-  if (same_family && (!claim.degree || *claim.degree == network.degree)) return "";
-  std::string what = fmt::format("basis {}", to_string(network.basis));
+  if (same_family && (!claim.degree || *claim.degree == network.degree) &&
+      claim.layer_norm == network.layer_norm) {
+    return "";
+  }
+  std::string what = fmt::format("basis {}", network.basis);
   if (network.normalize_input) what += ", normalize_input";
   if (network.match_chebyshev_parameters) what += ", match_chebyshev_parameters";
   if (f.has_degree || claim.degree) what += fmt::format(", degree {}", network.degree);
+  if (network.layer_norm || claim.layer_norm) {
+    what += network.layer_norm ? ", layer_norm" : ", no layer_norm";
+  }
   return fmt::format(
       "'{}' names another network than this one ({}: {}); leave network.model unset to use the "
       "derived label, or give one that matches",
@@ -153,11 +183,12 @@ void apply_model_label(NetworkConfig& network, const std::string& label) {
   if (!claim.problem.empty()) throw ConfigError("network.model", claim.problem);
   if (claim.family == nullptr) {
     throw ConfigError("network.model",
-                      fmt::format("'{}' names no network (use {})", label, kLabelGrammar));
+                      fmt::format("'{}' names no network (use {})", label, label_grammar()));
   }
   network.basis = claim.family->basis;
   network.normalize_input = claim.family->normalize_input;
   network.match_chebyshev_parameters = claim.family->match_chebyshev_parameters;
+  network.layer_norm = claim.layer_norm;
   if (claim.degree) network.degree = *claim.degree;
   network.model = label;
 }
@@ -207,6 +238,27 @@ RunConfig default_run_config(const std::string& env_id) {
   return c;
 }
 
+BasisValues canonical_basis_values(const RunConfig& c) {
+  const BasisSpec& b = basis_spec(c.network.basis);
+  BasisValues values;
+  for (const BasisKey& k : b.keys) {
+    const std::string entry = fmt::format("{}.{}", b.name, k.name);
+    const auto it = c.network.basis_values.find(entry);
+    values[entry] =
+        it != c.network.basis_values.end() ? it->second : key_default(k, env_spec(c.env).obs_dim);
+  }
+  return values;
+}
+
+BasisValues selected_basis_values(const NetworkConfig& n) {
+  BasisValues values;
+  const std::string prefix = n.basis + ".";
+  for (const auto& [entry, v] : n.basis_values) {
+    if (entry.starts_with(prefix)) values[entry.substr(prefix.size())] = v;
+  }
+  return values;
+}
+
 bool env_has_height(const std::string& env_id) {
   return visit_env(env_id, []<Environment E>() { return HasHeight<E>; });
 }
@@ -235,6 +287,7 @@ std::string section(std::string_view path) {
 void validate(const RunConfig& c) {
   // Each key on its own: its type's range, its range, list lengths, choices (env: the registry).
   for (const ConfigKey& k : config_keys()) {
+    if (!k.is_written(c)) continue;  // at its default, meaning nothing here
     if (const auto p = check_key_value(k, k.get(c))) bad(p->key, p->problem);
   }
   const EnvSpec& spec = env_spec(c.env);
@@ -242,21 +295,33 @@ void validate(const RunConfig& c) {
 
   // The rules that relate keys.
   const auto& n = c.network;
-  require(!(n.normalize_input && n.basis != Basis::kNone), key("network.normalize_input"),
+  require(!(n.normalize_input && n.basis != kNoBasis), key("network.normalize_input"),
           "only applies to basis none (the other bases always normalise)", "true");
-  require(!n.match_chebyshev_parameters || n.basis == Basis::kNone,
+  require(!n.match_chebyshev_parameters || n.basis == kNoBasis,
           key("network.match_chebyshev_parameters"), "only applies to basis none", "true");
   if (!n.model.empty()) {
     const std::string problem = model_label_problem(n, n.model);
     if (!problem.empty()) bad(key("network.model"), problem);
   }
-  if (n.basis == Basis::kFourierCoupled) {
-    const int64_t features = basis_feature_count(n.basis, spec.obs_dim, n.degree);
-    require(features <= kMaxCoupledFourierFeatures, key("network.degree"),
-            fmt::format("fourier_coupled on {}'s {} dimensions has (degree + 1)^{} features; at "
-                        "most {} are allowed (use a lower degree or basis fourier)",
-                        c.env, spec.obs_dim, spec.obs_dim, kMaxCoupledFourierFeatures),
-            n.degree);
+  const BasisSpec& basis = basis_spec(n.basis);  // a registered one: the choice key checked it
+  for (const auto& [entry, v] : n.basis_values) {
+    const bool known = std::any_of(basis.keys.begin(), basis.keys.end(), [&](const BasisKey& k) {
+      return entry == fmt::format("{}.{}", n.basis, k.name);
+    });
+    require(known, "network." + entry,
+            fmt::format("only applies to basis {} (this run's basis is {})",
+                        entry.substr(0, entry.find('.')), n.basis),
+            v);
+  }
+  const BasisArgs args = network_basis_args(c);
+  const int64_t features = basis.feature_count(args);
+  require(features <= basis.max_features, key("network.degree"),
+          fmt::format("{} on {}'s {} dimensions has {} features; at most {} are allowed (use a "
+                      "lower degree)",
+                      n.basis, c.env, spec.obs_dim, features, basis.max_features),
+          n.degree);
+  if (basis.problem != nullptr) {
+    if (const std::string p = basis.problem(args); !p.empty()) bad(key("network.basis"), p);
   }
 
   const auto& nm = c.normalizer;
@@ -265,7 +330,7 @@ void validate(const RunConfig& c) {
           fmt::format("needs {} values for {}", d, c.env), nm.low.size());
   require(nm.high.size() == d, key("normalizer.high"),
           fmt::format("needs {} values for {}", d, c.env), nm.high.size());
-  if (n.basis != Basis::kNone || n.normalize_input) {
+  if (basis.normalizes || n.normalize_input) {
     for (std::size_t i = 0; i < d; ++i) {
       require(nm.low[i] < nm.high[i], fmt::format("{}[{}]", key("normalizer.high"), i),
               fmt::format("must be above {}[{}]", key("normalizer.low"), i),

@@ -17,8 +17,12 @@ namespace chdqn {
 struct NetworkConfig {
   std::string model;                        // label in run names and reports; empty: derived
                                             //   from the network (model_label below)
-  Basis basis = Basis::kNone;               // none | chebyshev | fourier | fourier_coupled
+  std::string basis = std::string(kNoBasis);  // a registered basis (nets/basis.h): none,
+                                              //   chebyshev, fourier, ...
   int degree = 4;                           // N of the basis (chebyshev: features T0..TN)
+  BasisValues basis_values;                 // the basis' own keys: "<basis>.<key>" -> value for
+                                            //   network.<basis>.<key> (absent: its default)
+  bool layer_norm = false;                  // LayerNorm after each hidden Linear (before ReLU)
   std::vector<int> hidden = {64, 64};       // hidden layer widths (ReLU after each)
   std::string activation = "relu";          // only relu (the paper's)
   bool normalize_input = false;             // basis none: feed the normalised, clamped state
@@ -187,6 +191,13 @@ NormalizerConfig default_normalizer(const std::string& env_id);
 // Checks every value: each key against its range in the schema, then the rules that relate
 // keys; throws ConfigError naming the key path and the problem.
 void validate(const RunConfig& config);
+
+// The selected basis' own key values with every key present (the env's defaults filled in),
+// as NetworkConfig::basis_values holds them ("<basis>.<key>").
+BasisValues canonical_basis_values(const RunConfig& config);
+
+// The selected basis' own key values by key name ("sigma"), as nets/basis.h takes them.
+BasisValues selected_basis_values(const NetworkConfig& network);
 
 // Whether an environment has a height (reward shaping needs one).
 bool env_has_height(const std::string& env_id);

@@ -193,10 +193,54 @@ std::size_t max_obs_dim() {
   return static_cast<std::size_t>(d);
 }
 
+std::vector<std::string> basis_choices() {
+  std::vector<std::string> names;
+  for (const BasisSpec* b : bases()) names.emplace_back(b->name);
+  return names;
+}
+
+// network.<basis>.<key> for every key of every registered basis: held in
+// NetworkConfig::basis_values, written (and allowed) only when that basis is selected.
+void add_basis_keys(std::vector<ConfigKey>& keys) {
+  for (const BasisSpec* b : bases()) {
+    for (const BasisKey& bk : b->keys) {
+      const std::string basis(b->name);
+      const std::string name(bk.name);
+      ConfigKey k{.path = fmt::format("network.{}.{}", basis, name),
+                  .type = bk.integer ? KeyType::kInt : KeyType::kReal,
+                  .range = Interval{.lo = bk.lo, .hi = bk.hi, .lo_open = bk.lo_open},
+                  .type_range = bk.integer ? Interval::closed(-0x1p53, 0x1p53) : Interval::any(),
+                  .default_doc = bk.default_for != nullptr ? std::string(bk.default_doc)
+                                                           : fmt::format("`{}`", bk.default_value),
+                  .doc = fmt::format("basis `{}` only: {}", basis, bk.doc)};
+      const BasisKey key = bk;
+      const std::string entry = basis + "." + name;  // its entry in basis_values
+      k.get = [entry, key, integer = bk.integer](const RunConfig& c) -> KeyValue {
+        const auto it = c.network.basis_values.find(entry);
+        const double v = it != c.network.basis_values.end()
+                             ? it->second
+                             : key_default(key, env_spec(c.env).obs_dim);
+        if (integer) return static_cast<int64_t>(v);
+        return v;
+      };
+      k.set = [entry, integer = bk.integer](RunConfig& c, const KeyValue& v) {
+        c.network.basis_values[entry] =
+            integer ? static_cast<double>(std::get<int64_t>(v)) : std::get<double>(v);
+      };
+      k.written = [basis](const RunConfig& c) { return c.network.basis == basis; };
+      k.refused = [basis](const RunConfig& c) -> std::string {
+        if (c.network.basis == basis) return "";
+        return fmt::format("only applies to basis {} (this run's basis is {})", basis,
+                           c.network.basis);
+      };
+      keys.push_back(std::move(k));
+    }
+  }
+}
+
 // The table. Order = the order of the resolved config.yaml (sections stay together).
 std::vector<ConfigKey> make_keys() {
   using I = Interval;
-  using B = Basis;
   ConfigKey version{
       .path = "config_version",
       .type = KeyType::kInt,
@@ -228,13 +272,17 @@ std::vector<ConfigKey> make_keys() {
            "that names a network must name this one (see Model labels)")
           .defaults("derived: `mlp`, `cheb4`, ..."));
   keys.back().get = [](const RunConfig& c) -> KeyValue { return model_label(c.network); };
-  add(choice(CHDQN_KEY(network.basis), {B::kNone, B::kChebyshev, B::kFourier, B::kFourierCoupled},
-             "`none` (standard DQN), `chebyshev` (Ch-DQN), `fourier` (control: cos(nπ(z+1)/2) "
-             "per dimension), `fourier_coupled` (control: Konidaris et al.'s cos(π c·u) for "
-             "every c ∈ {0…N}^D)"));
+  add(choice(CHDQN_KEY(network.basis), basis_choices(),
+             "the feature basis after the normaliser (the registered bases: the Bases table "
+             "below, docs/networks.md)"));
   add(number(CHDQN_KEY(network.degree), I::closed(0, 64),
-             "N: features T₀…T_N per state dimension (feature count D·(N+1); "
-             "`fourier_coupled`: (N+1)^D, at most 4,096)"));
+             "N, for the bases that use it: T₀…T_N per state dimension for `chebyshev` (D·(N+1) "
+             "features); see the Bases table"));
+  add_basis_keys(keys);
+  add(flag(CHDQN_KEY(network.layer_norm),
+           "LayerNorm after each hidden layer's Linear, before its ReLU (PQN's); labels get "
+           "`_ln`; written only when `true`"));
+  keys.back().written = [](const RunConfig& c) { return c.network.layer_norm; };
   add(list(CHDQN_KEY(network.hidden), 1, 16, I::closed(1, 65536),
            "hidden layer widths, ReLU after each (the paper's sizes)"));
   add(choice(CHDQN_KEY(network.activation), {std::string("relu")}, "the paper's"));
@@ -566,6 +614,28 @@ std::string config_keys_table(KeysFormat format) {
     out += fmt::format("{}  ({}; default {})\n    {}\n", k.path, allowed, def, k.doc);
   }
   return out;
+}
+
+std::string bases_table() {
+  std::string out =
+      "| `network.basis` | label | features (D state dimensions) | learned | its own keys | what "
+      "it is |\n|---|---|---|---|---|---|\n";
+  for (const BasisSpec* b : bases()) {
+    std::vector<std::string> keys;
+    for (const BasisKey& k : b->keys) keys.push_back(fmt::format("`network.{}.{}`", b->name, k.name));
+    std::string label = b->name == kNoBasis ? "`mlp`, `mlp_norm`, `mlp_wide`N, `mlp_norm_wide`N"
+                                            : fmt::format("`{}`{}", b->label,
+                                                          b->uses_degree ? "N" : "");
+    // The feature count, from the spec, for one and for two dimensions at N = 4.
+    const auto count = [&](int64_t d) {
+      return b->feature_count(make_basis_args(*b, d, 4, 64));
+    };
+    out += fmt::format("| `{}` | {} | {} at N = 4: {} (D = 1), {} (D = 2) | {} | {} | {} |\n", b->name,
+                       label, b->first_hidden_layer ? "the first hidden width" : "phi:", count(1),
+                       count(2), b->learned ? "yes" : "no",
+                       keys.empty() ? "-" : fmt::format("{}", fmt::join(keys, ", ")), b->doc);
+  }
+  return out + "\nEvery label takes `_ln` with `network.layer_norm: true` (`cheb4_ln`).\n";
 }
 
 }  // namespace chdqn

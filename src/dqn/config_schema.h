@@ -73,10 +73,19 @@ struct ConfigKey {
   std::string doc;          // one line (Markdown) for docs/configuration.md
   std::function<KeyValue(const RunConfig&)> get;
   std::function<void(RunConfig&, const KeyValue&)> set;
+  // Whether the key is part of this config - written in its resolved config.yaml and its
+  // fingerprint - or left out, as it is at its default and means nothing here (a basis' own
+  // key for another basis, network.layer_norm false), so that adding such a key changes no
+  // other run's files. nullptr: always.
+  std::function<bool(const RunConfig&)> written;
+  // Why the key may not be given for this config ("" if it may): network.rbf.width when the
+  // basis is not rbf. nullptr: always allowed.
+  std::function<std::string(const RunConfig&)> refused;
 
   // Builder steps for the table.
   ConfigKey session() &&;
   ConfigKey defaults(std::string text) &&;
+  bool is_written(const RunConfig& c) const { return !written || written(c); }
 
   // The problem with one number for this key (range, then what the type holds), or "".
   std::string number_problem(double v) const;
@@ -123,5 +132,9 @@ std::string format_key_value(const KeyValue& value);
 // The keys table: Markdown (docs/configuration.md) or plain text.
 enum class KeysFormat { kMarkdown, kText };
 std::string config_keys_table(KeysFormat format);
+
+// The registered bases (nets/basis.h) as a Markdown table: value, label, features, whether
+// learned, their own keys, what each is (docs/configuration.md, "Bases").
+std::string bases_table();
 
 }  // namespace chdqn

@@ -130,11 +130,14 @@ template <Environment Env>
 Dqn<Env>::Dqn(const RunConfig& config, const std::vector<uint64_t>& seeds)
     : config_(config),
       k_(static_cast<int64_t>(seeds.size())),
-      replay_(k_, config.dqn.replay_capacity, feature_dim(config, kObsDim), config.dqn.batch_size) {
+      replay_(k_, config.dqn.replay_capacity, stored_feature_dim(config, kObsDim),
+              config.dqn.batch_size) {
   policy_ = QNetwork(network_options(config, Env::kSpec, k_));
   std::vector<uint64_t> init_seeds;
+  std::vector<Rng> basis_rngs;
   for (const uint64_t seed : seeds) {
     init_seeds.push_back(Rng(seed, Stream::kNetworkInit).next());
+    basis_rngs.emplace_back(seed, Stream::kBasis);
     agents_.push_back(Agent{.env = make_env(),
                             .eval_env = make_env(),
                             .reset_rng = Rng(seed, Stream::kEnvReset),
@@ -142,6 +145,7 @@ Dqn<Env>::Dqn(const RunConfig& config, const std::vector<uint64_t>& seeds)
     replay_rngs_.emplace_back(seed, Stream::kReplay);
   }
   policy_->initialize(init_seeds);  // every weight re-drawn from the member's own seed
+  policy_->initialize_basis(basis_rngs);  // and the basis' own draws (if it has any)
   target_ = std::dynamic_pointer_cast<QNetworkImpl>(policy_->clone());
   policy_flat_.emplace(*policy_, k_, true);
   target_flat_.emplace(*target_, k_, false);
@@ -345,11 +349,5 @@ void Dqn<Env>::adopt_features(const std::vector<int64_t>& which) {
     std::copy_n(agents_[k].phi.begin(), f, dst + k * f);
   }
 }
-
-// Compiled once, in train.cpp; other translation units use these.
-extern template class Dqn<CartPole>;
-extern template class Dqn<MountainCar>;
-extern template class Dqn<Acrobot>;
-extern template class Dqn<Pendulum>;
 
 }  // namespace chdqn

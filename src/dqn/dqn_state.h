@@ -131,10 +131,16 @@ template <Environment Env>
 void Dqn<Env>::save_model(int64_t k, const std::filesystem::path& file) {
   QNetwork single(network_options(config_, Env::kSpec, 1));
   {
+    // Member k's parameters and buffers. A per-member one has a leading K dimension ([1, ...]
+    // in the single network); a shared one (the normaliser's bounds) has the same shape in both.
     torch::NoGradGuard no_grad;
-    auto src = policy_->parameters();
-    auto dst = single->parameters();
-    for (std::size_t i = 0; i < src.size(); ++i) dst[i].copy_(src[i][k].unsqueeze(0));
+    const auto copy = [k](std::vector<torch::Tensor> src, std::vector<torch::Tensor> dst) {
+      for (std::size_t i = 0; i < src.size(); ++i) {
+        dst[i].copy_(src[i].sizes() == dst[i].sizes() ? src[i] : src[i][k].unsqueeze(0));
+      }
+    };
+    copy(policy_->parameters(), single->parameters());
+    copy(policy_->buffers(), single->buffers());
   }
   // Serialised in memory, then written like every other file: LibTorch's own file writer ends
   // the process (std::terminate from a destructor) when a write fails, e.g. on a full disk.
@@ -146,7 +152,7 @@ void Dqn<Env>::save_model(int64_t k, const std::filesystem::path& file) {
 template <Environment Env>
 PopulationFacts Dqn<Env>::facts() const {
   return {.parameters_per_member = policy_->parameters_per_member(),
-          .feature_dim = replay_.feature_dim(),
+          .feature_dim = policy_->basis_output_dim(),
           .replay_bytes_per_member = replay_.bytes() / k_};
 }
 

@@ -17,10 +17,12 @@ QNetworkOptions network_options(const RunConfig& c, const EnvSpec& spec, int64_t
   o.hidden(hidden_sizes(c))
       .basis(c.network.basis)
       .degree(c.network.degree)
+      .basis_values(network_basis_args(c, spec.obs_dim).values)
       .normalize_input(c.network.normalize_input)
+      .layer_norm(c.network.layer_norm)
       .population(population)
       .implementation(c.network.implementation);
-  if (c.network.basis != Basis::kNone || c.network.normalize_input) {
+  if (basis_spec(c.network.basis).normalizes || c.network.normalize_input) {
     o.low(c.normalizer.low).high(c.normalizer.high);
   }
   return o;

@@ -14,8 +14,22 @@
 
 namespace chdqn {
 
+BasisArgs network_basis_args(const RunConfig& c, int64_t obs_dim) {
+  const int64_t first_hidden = c.network.hidden.empty() ? 0 : hidden_sizes(c).front();
+  return make_basis_args(basis_spec(c.network.basis), obs_dim, c.network.degree, first_hidden,
+                         selected_basis_values(c.network));
+}
+
+BasisArgs network_basis_args(const RunConfig& c) {
+  return network_basis_args(c, env_spec(c.env).obs_dim);
+}
+
 int64_t feature_dim(const RunConfig& config, int64_t obs_dim) {
-  return basis_feature_count(config.network.basis, obs_dim, config.network.degree);
+  return basis_spec(config.network.basis).feature_count(network_basis_args(config, obs_dim));
+}
+
+int64_t stored_feature_dim(const RunConfig& config, int64_t obs_dim) {
+  return basis_spec(config.network.basis).learned ? obs_dim : feature_dim(config, obs_dim);
 }
 
 int64_t num_actions(const RunConfig& config) {
@@ -42,10 +56,12 @@ int64_t sat_add(int64_t a, int64_t b) {
   return a > std::numeric_limits<int64_t>::max() - b ? std::numeric_limits<int64_t>::max() : a + b;
 }
 
-int64_t mlp_parameters(int64_t in, const std::vector<int64_t>& hidden, int64_t actions) {
+int64_t mlp_parameters(int64_t in, const std::vector<int64_t>& hidden, int64_t actions,
+                       bool layer_norm = false) {
   int64_t n = 0;
   for (const int64_t h : hidden) {
     n = sat_add(n, sat_add(sat_mul(in, h), h));
+    if (layer_norm) n = sat_add(n, sat_mul(2, h));  // its gain and bias
     in = h;
   }
   return sat_add(n, sat_add(sat_mul(in, actions), actions));
@@ -57,8 +73,7 @@ int matched_mlp_width(const RunConfig& config, int degree) {
   const int64_t obs_dim = env_spec(config.env).obs_dim;
   const int64_t actions = num_actions(config);
   const std::vector<int64_t> hidden(config.network.hidden.begin(), config.network.hidden.end());
-  const int64_t target =
-      mlp_parameters(basis_feature_count(Basis::kChebyshev, obs_dim, degree), hidden, actions);
+  const int64_t target = mlp_parameters(obs_dim * (degree + 1), hidden, actions);  // cheb<degree>
   int best = 1;
   int64_t best_gap = std::numeric_limits<int64_t>::max();
   for (int w = 1; w <= 8192; ++w) {
@@ -81,7 +96,19 @@ std::vector<int64_t> hidden_sizes(const RunConfig& c) {
 }
 
 int64_t network_parameters(const RunConfig& c) {
-  return mlp_parameters(feature_dim(c, env_spec(c.env).obs_dim), hidden_sizes(c), num_actions(c));
+  const BasisSpec& basis = basis_spec(c.network.basis);
+  std::vector<int64_t> hidden = hidden_sizes(c);
+  // A first-hidden-layer basis is that layer: the MLP starts at its output (and has its
+  // LayerNorm, if any, after it).
+  int64_t ln_first = 0;
+  if (basis.first_hidden_layer && !hidden.empty()) {
+    if (c.network.layer_norm) ln_first = 2 * hidden.front();
+    hidden.erase(hidden.begin());
+  }
+  return sat_add(sat_add(mlp_parameters(feature_dim(c, env_spec(c.env).obs_dim), hidden, num_actions(c),
+                                        c.network.layer_norm),
+                         basis.parameter_count(network_basis_args(c))),
+                 ln_first);
 }
 
 int64_t MemoryEstimate::per_member() const {
@@ -94,8 +121,10 @@ int64_t MemoryEstimate::total(int64_t population) const {
 
 MemoryEstimate estimate_memory(const RunConfig& c) {
   constexpr int64_t kFloat = 4;
-  const int64_t f = feature_dim(c, env_spec(c.env).obs_dim);
-  const int64_t row = sat_add(sat_mul(2 * kFloat, f), 8 + 4 + 1);  // phi, phi', a, r, done
+  const int64_t obs_dim = env_spec(c.env).obs_dim;
+  const int64_t f = feature_dim(c, obs_dim);
+  // phi (or z), its next, a, r, done
+  const int64_t row = sat_add(sat_mul(2 * kFloat, stored_feature_dim(c, obs_dim)), 8 + 4 + 1);
   MemoryEstimate e;
   e.replay_per_member = sat_mul(c.dqn.replay_capacity, row);
   // Weights, target weights, gradients and two Adam moments (5 P floats), and the activations

@@ -12,8 +12,18 @@
 
 namespace chdqn {
 
-// Length of the feature vector phi(s) the config's network computes.
+// The arguments of the config's basis (nets/basis.h): sizes, degree, its keys' values, for a
+// state of obs_dim dimensions (default: the config's env's).
+BasisArgs network_basis_args(const RunConfig& config, int64_t obs_dim);
+BasisArgs network_basis_args(const RunConfig& config);
+
+// Length of phi, the basis' output (the MLP's input width; a first-hidden-layer basis: that
+// layer's width).
 int64_t feature_dim(const RunConfig& config, int64_t obs_dim);
+
+// Length of what the replay memory stores per state: phi for a fixed basis, the normalised
+// state z (obs_dim values) for a learned one.
+int64_t stored_feature_dim(const RunConfig& config, int64_t obs_dim);
 
 // Discrete actions of the config's environment (Pendulum: its torque levels).
 int64_t num_actions(const RunConfig& config);

@@ -68,7 +68,8 @@ std::string summary_json(const RunSummary& s) {
        {{"chdqn", build_info().version},
         {"git_commit", build_info().git_commit},
         {"libtorch", rt.torch_version},
-        {"blas", rt.blas_library}}},
+        {"blas", rt.blas_library},
+        {"blas_core", rt.blas_core}}},
   };
   return j.dump(2) + "\n";
 }

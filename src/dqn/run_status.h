@@ -13,6 +13,7 @@
 // A run is *done* (nothing left to run) when completed or diverged.
 #pragma once
 
+#include <array>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -21,6 +22,11 @@
 namespace chdqn {
 
 enum class RunStatus { kPending, kPartial, kInterrupted, kFailed, kCompleted, kDiverged };
+
+// Every status, in the order above (`chdqn formats` lists their words for the scripts).
+inline constexpr std::array kRunStatuses = {RunStatus::kPending,     RunStatus::kPartial,
+                                            RunStatus::kInterrupted, RunStatus::kFailed,
+                                            RunStatus::kCompleted,   RunStatus::kDiverged};
 
 std::string to_string(RunStatus status);
 std::optional<RunStatus> parse_run_status(std::string_view text);

@@ -1,5 +1,6 @@
 // train(): phase 1 (checks, locks, checkpoints, memory) and phase 2 (the populations), and the
-// dispatch from an env id to Dqn<Env>.
+// dispatch from an env id to Dqn<Env> (make_population: visit_env instantiates the algorithm
+// for every registered environment here).
 #include "dqn/train.h"
 
 #include <algorithm>
@@ -25,12 +26,6 @@
 
 namespace chdqn {
 namespace fs = std::filesystem;
-
-// The algorithm for the registered environments is compiled here, once.
-template class Dqn<CartPole>;
-template class Dqn<MountainCar>;
-template class Dqn<Acrobot>;
-template class Dqn<Pendulum>;
 
 bool TrainResult::interrupted() const {
   return std::any_of(members.begin(), members.end(),

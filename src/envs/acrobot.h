@@ -49,7 +49,8 @@ class Acrobot {
                                  .max_episode_steps = 500,
                                  .obs_low = kObsLow,
                                  .obs_high = kObsHigh,
-                                 .reward_threshold = -100.0};
+                                 .reward_threshold = -100.0,
+                                 .short_name = "acrobot"};
 
   // Default input-normaliser bounds, exact: cos and sin in [-1, 1], the velocities clipped to
   // +-4pi and +-9pi by the dynamics.

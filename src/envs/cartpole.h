@@ -43,7 +43,8 @@ class CartPole {
                                  .max_episode_steps = 500,
                                  .obs_low = kObsLow,
                                  .obs_high = kObsHigh,
-                                 .reward_threshold = 475.0};
+                                 .reward_threshold = 475.0,
+                                 .short_name = "cartpole"};
 
   // Default input-normaliser bounds (docs/networks.md). x and theta: the termination
   // thresholds, which the state passes by at most one step before the episode ends. The

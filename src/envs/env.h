@@ -37,6 +37,7 @@ struct EnvSpec {
   std::span<const float> obs_high;  // observation_space.high
   double reward_threshold;          // Gymnasium's reward_threshold ("solved" level; Pendulum:
                                     // Gymnasium has none, see pendulum.h)
+  std::string_view short_name = "";  // run folders ({env} in run_name), sweep labels: "cartpole"
 };
 
 template <std::size_t D>

@@ -37,7 +37,8 @@ class MountainCar {
                                  .max_episode_steps = 200,
                                  .obs_low = kObsLow,
                                  .obs_high = kObsHigh,
-                                 .reward_threshold = -110.0};
+                                 .reward_threshold = -110.0,
+                                 .short_name = "mountaincar"};
 
   // Default input-normaliser bounds: Gymnasium's exact observation bounds (the dynamics clip
   // position and velocity to them), in float64.

@@ -54,7 +54,8 @@ class Pendulum {
                                  // Gymnasium registers no reward_threshold for Pendulum-v1;
                                  // -200 is a commonly used "solved" level, provisional until
                                  // docs/protocol.md states the project's threshold.
-                                 .reward_threshold = -200.0};
+                                 .reward_threshold = -200.0,
+                                 .short_name = "pendulum"};
 
   // Exact bounds: cos and sin are in [-1, 1] and the dynamics clip theta_dot to +-8, so no
   // observation after a reset or a step ever leaves them (tested).

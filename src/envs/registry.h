@@ -3,8 +3,9 @@
 //   visit_env("CartPole-v1", [&]<Environment E>() { ... });
 //
 // is how code that only has an id at run time (the config, the trajectory replayer) reaches
-// the concrete class as a compile-time type. kEnvNames is the one table of environment names:
-// the Gymnasium id and the short name used in run folders and sweep labels.
+// the concrete class as a compile-time type. RegisteredEnvs is the one list of environments;
+// kEnvNames (the Gymnasium id and the short name used in run folders and sweep labels, both
+// from each class's kSpec) and kEnvIds derive from it.
 #pragma once
 
 #include <array>
@@ -24,15 +25,24 @@ namespace chdqn {
 
 struct EnvName {
   std::string_view id;          // Gymnasium id, the class's kSpec.id
-  std::string_view short_name;  // run folders ({env} in run_name), sweep labels
+  std::string_view short_name;  // run folders ({env} in run_name), sweep labels: kSpec.short_name
 };
 
-inline constexpr std::array<EnvName, 4> kEnvNames = {{
-    {CartPole::kSpec.id, "cartpole"},
-    {MountainCar::kSpec.id, "mountaincar"},
-    {Acrobot::kSpec.id, "acrobot"},
-    {Pendulum::kSpec.id, "pendulum"},
-}};
+template <class... E>
+struct EnvList {};
+
+// The registered environments, one entry each (docs/extending.md, "Adding an environment"); the
+// order is the docs' and the reports'. Everything that lists environments derives from it.
+using RegisteredEnvs = EnvList<CartPole, MountainCar, Acrobot, Pendulum>;
+
+namespace detail {
+template <class... E>
+constexpr auto env_names(EnvList<E...>) {
+  return std::array<EnvName, sizeof...(E)>{{{E::kSpec.id, E::kSpec.short_name}...}};
+}
+}  // namespace detail
+
+inline constexpr auto kEnvNames = detail::env_names(RegisteredEnvs{});
 
 inline constexpr std::array<std::string_view, kEnvNames.size()> kEnvIds = [] {
   std::array<std::string_view, kEnvNames.size()> ids;
@@ -43,15 +53,33 @@ inline constexpr std::array<std::string_view, kEnvNames.size()> kEnvIds = [] {
 // Throws std::invalid_argument naming the id and the known ids.
 [[noreturn]] void throw_unknown_env(std::string_view id);
 
-// Calls f.template operator()<E>() for the class E whose kSpec.id is `id` (every id of
-// kEnvNames; tested); throws std::invalid_argument for an unknown id.
+namespace detail {
+template <class F, class First, class... Rest>
+decltype(auto) visit_env(std::string_view id, F&& f) {
+  if (id == First::kSpec.id) return std::forward<F>(f).template operator()<First>();
+  if constexpr (sizeof...(Rest) > 0) {
+    return visit_env<F, Rest...>(id, std::forward<F>(f));
+  } else {
+    throw_unknown_env(id);
+  }
+}
+template <class F, class... E>
+decltype(auto) visit_env_of(EnvList<E...>, std::string_view id, F&& f) {
+  return visit_env<F, E...>(id, std::forward<F>(f));
+}
+}  // namespace detail
+
+// Calls f.template operator()<E>() for the registered class E whose kSpec.id is `id`; throws
+// std::invalid_argument for an unknown id.
 template <class F>
 decltype(auto) visit_env(std::string_view id, F&& f) {
-  if (id == CartPole::kSpec.id) return std::forward<F>(f).template operator()<CartPole>();
-  if (id == MountainCar::kSpec.id) return std::forward<F>(f).template operator()<MountainCar>();
-  if (id == Acrobot::kSpec.id) return std::forward<F>(f).template operator()<Acrobot>();
-  if (id == Pendulum::kSpec.id) return std::forward<F>(f).template operator()<Pendulum>();
-  throw_unknown_env(id);
+  return detail::visit_env_of(RegisteredEnvs{}, id, std::forward<F>(f));
+}
+
+// Calls f.template operator()<E>() for every registered E, in order.
+template <class F>
+void for_each_env(F&& f) {
+  [&]<class... E>(EnvList<E...>) { (f.template operator()<E>(), ...); }(RegisteredEnvs{});
 }
 
 // The spec of an environment by id (throws std::invalid_argument for an unknown id).

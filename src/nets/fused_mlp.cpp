@@ -10,7 +10,7 @@
 #include <torch/csrc/autograd/custom_function.h>
 #include <torch/torch.h>
 
-#include "nets/mlp_kernels.h"
+#include "nets/kernels/mlp_kernels.h"
 
 namespace chdqn {
 namespace {

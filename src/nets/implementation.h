@@ -5,7 +5,7 @@
 //              every op a LibTorch op, autograd records ~10 graph nodes per forward
 //   fast       the same network as one fused autograd node whose forward and backward call the
 //              same BLAS GEMMs as the reference directly (nets/fused_mlp.h), and plain C++ loops
-//              for the feature map and for acting (nets/feature_map.h)
+//              for the normaliser, a fixed basis with a kernel and acting (nets/q_network.h)
 //
 // Both give the same Q-values, gradients and curves bit for bit, for every basis
 // (tests/test_nets.cpp). A run config chooses with network.implementation (default fast;

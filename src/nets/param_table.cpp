@@ -36,7 +36,7 @@ std::vector<ParamRow> paper_parameter_table() {
     opt.hidden(hidden);
     if (p.degree >= 0) {
       // The bounds do not change the count; the real ones come from the run config.
-      opt.basis(Basis::kChebyshev)
+      opt.basis(std::string(kChebyshev))
           .degree(p.degree)
           .low(std::vector<double>(spec.obs_dim, -1.0))
           .high(std::vector<double>(spec.obs_dim, 1.0));

@@ -1,4 +1,4 @@
-# expect: network.basis: 'legendre' is not one of none, chebyshev, fourier, fourier_coupled
+# expect: network.basis: 'hermite' is not one of none, chebyshev, fourier, fourier_coupled,
 env: CartPole-v1
 budget: {episodes: 10}
-network: {basis: legendre}
+network: {basis: hermite}

@@ -1,5 +1,5 @@
-// The tail rule shared by the project's AVX-512 loops over floats (nets/feature_map.cpp,
-// nets/mlp_kernels.cpp, nets/sgemm_haswell.cpp): 16 lanes a vector, and a masked last vector
+// The tail rule shared by the project's AVX-512 loops over floats (nets/bases/fourier_coupled.cpp,
+// nets/kernels/mlp_kernels.cpp, nets/kernels/sgemm_haswell.cpp): 16 lanes a vector, and a masked last vector
 // for the elements left over.
 #pragma once
 

@@ -16,13 +16,15 @@
 
 #include <cstdint>
 
+#include "nets/kernels/elementwise.h"  // relu_inplace, relu_backward_inplace, add_inplace
+
 namespace chdqn::kernels {
 
 // True if the BLAS sgemm_ LibTorch uses was found (the fast path needs it).
 bool blas_available();
 
 // How a product of a given shape is computed here. Above the naive loop's threshold, on a CPU
-// with AVX-512 and a one-thread OpenBLAS, by nets/sgemm_haswell.h's loops - the arithmetic of
+// with AVX-512 and a one-thread OpenBLAS, by nets/kernels/sgemm_haswell.h's loops - the arithmetic of
 // OpenBLAS 0.3.21's Haswell sgemm - once they have given sgemm_'s very bits for that shape and
 // product on random inputs (checked once per shape and thread); otherwise by calling sgemm_.
 enum class ProductPath { kNaive, kEmulated, kBlas };
@@ -38,12 +40,6 @@ void matmul_at_b(int64_t m, int64_t k, int64_t n, const float* a, const float* g
 // and, given relu_output [m, k], c <- the ReLU's gradient (relu_backward_inplace).
 void matmul_a_bt(int64_t m, int64_t n, int64_t k, const float* g, const float* w, float* c,
                  const float* relu_output = nullptr);
-// x <- max(x, 0) as clamp_min(x, 0) computes it: x < 0 ? 0 : x (NaN and -0 pass through).
-void relu_inplace(float* x, int64_t size);
-// g <- (y <= 0 ? 0 : g), threshold_backward(g, y, 0) with y the ReLU's output.
-void relu_backward_inplace(float* g, const float* y, int64_t size);
-// dst += src, element by element (what AccumulateGrad's `grad += new_grad` does).
-void add_inplace(float* dst, const float* src, int64_t size);
 // out[j] = sum over i of g[i * cols + j] (i < rows, j < cols), summed in the order LibTorch
 // 1.13's CPU sum kernel (SumKernel.cpp, cascade_sum) uses for a row-major [rows, cols] block
 // reduced over its rows - the bias gradient of a batched linear layer - when its vectorised

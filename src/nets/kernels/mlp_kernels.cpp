@@ -1,4 +1,4 @@
-#include "nets/mlp_kernels.h"
+#include "nets/kernels/mlp_kernels.h"
 
 #include <dlfcn.h>
 #include <immintrin.h>
@@ -15,8 +15,8 @@
 #include <tuple>
 #include <vector>
 
-#include "nets/avx512_lanes.h"
-#include "nets/sgemm_haswell.h"
+#include "nets/kernels/avx512_lanes.h"
+#include "nets/kernels/sgemm_haswell.h"
 
 namespace chdqn::kernels {
 namespace {
@@ -224,17 +224,6 @@ void matmul_a_bt(int64_t m, int64_t n, int64_t k, const float* g, const float* w
   if (relu_output != nullptr) relu_backward_inplace(c, relu_output, m * k);
 }
 
-CHDQN_VECTOR_CLONES void relu_inplace(float* x, int64_t size) {
-  for (int64_t i = 0; i < size; ++i) x[i] = x[i] < 0.0F ? 0.0F : x[i];
-}
-
-CHDQN_VECTOR_CLONES void relu_backward_inplace(float* g, const float* y, int64_t size) {
-  for (int64_t i = 0; i < size; ++i) g[i] = y[i] <= 0.0F ? 0.0F : g[i];
-}
-
-CHDQN_VECTOR_CLONES void add_inplace(float* dst, const float* src, int64_t size) {
-  for (int64_t i = 0; i < size; ++i) dst[i] = dst[i] + src[i];
-}
 
 namespace {
 

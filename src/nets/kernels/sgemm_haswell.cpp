@@ -1,7 +1,7 @@
-#include "nets/sgemm_haswell.h"
+#include "nets/kernels/sgemm_haswell.h"
 
-#include "nets/avx512_lanes.h"
-#include "nets/mlp_kernels.h"
+#include "nets/kernels/avx512_lanes.h"
+#include "nets/kernels/elementwise.h"
 
 #include <immintrin.h>
 
