@@ -11,6 +11,7 @@
   X(chebyshev)         \
   X(fourier)           \
   X(fourier_coupled)   \
+  X(legendre)          \
   /* a new basis: one line above this one */
 // clang-format on
 
