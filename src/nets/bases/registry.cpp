@@ -12,6 +12,7 @@
   X(fourier)           \
   X(fourier_coupled)   \
   X(legendre)          \
+  X(rbf)               \
   /* a new basis: one line above this one */
 // clang-format on
 
