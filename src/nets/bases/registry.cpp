@@ -13,6 +13,7 @@
   X(fourier_coupled)   \
   X(legendre)          \
   X(rbf)               \
+  X(random_fourier)    \
   /* a new basis: one line above this one */
 // clang-format on
 
