@@ -14,6 +14,7 @@
   X(legendre)          \
   X(rbf)               \
   X(random_fourier)    \
+  X(learned_fourier)   \
   /* a new basis: one line above this one */
 // clang-format on
 
