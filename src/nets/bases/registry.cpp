@@ -15,6 +15,7 @@
   X(rbf)               \
   X(random_fourier)    \
   X(learned_fourier)   \
+  X(chebyshev_kan)     \
   /* a new basis: one line above this one */
 // clang-format on
 
