@@ -176,3 +176,16 @@ def test_the_main_result_is_on_the_first_screen_and_history_is_apart():
         history = f.read()
     assert "results/paper10/report/sensitivity_paper_performance.md" in history
     assert "(reproduction.md)" in history
+
+
+def test_extending_guide_shows_the_files_the_tests_build():
+    """docs/extending.md's code blocks marked `<!-- file: PATH -->` are those files, byte for
+    byte (tests/extending/: the guide's worked basis and environment, which
+    tests/test_extending.cpp compiles and trains): the guide cannot drift from working code."""
+    guide = read("docs/extending.md")
+    blocks = re.findall(r"<!-- file: (\S+) -->\n```cpp\n(.*?)```\n", guide, re.S)
+    assert {path for path, _ in blocks} == {
+        "tests/extending/monomial.h", "tests/extending/monomial.cpp",
+        "tests/extending/line_walk.h", "tests/extending/line_walk.cpp"}
+    for path, code in blocks:
+        assert code == read(path), f"docs/extending.md's block for {path} is not the file"
