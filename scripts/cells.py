@@ -32,6 +32,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import chdqn_results as cr  # noqa: E402
+import formats  # noqa: E402
 import metrics as mt  # noqa: E402
 import stats  # noqa: E402
 
@@ -72,7 +73,7 @@ class Record:
 
     @property
     def usable(self):
-        return self.status == "completed" and not self.excluded
+        return self.status == formats.COMPLETED and not self.excluded
 
 
 @dataclass
@@ -342,7 +343,7 @@ def load(root, window=20, jobs=1, cache=True, warn=print):
     found = [r.path for r in records]
     for run in cr.missing_runs(root, found):
         records.append(Record(path=run.path, rel=os.path.relpath(run.path, root), env=run.env,
-                              model=label_of(run, root), seed=run.seed, status="missing",
+                              model=label_of(run, root), seed=run.seed, status=cr.MISSING,
                               values={m: math.nan for m in mt.METRICS},
                               solved={m: False for m, x in mt.METRICS.items() if x.solved}))
     records.sort(key=_sort_key)

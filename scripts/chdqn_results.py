@@ -38,16 +38,12 @@ from dataclasses import dataclass, field
 import numpy as np
 import yaml
 
-# The environments, in the paper's order: label (the sweep's name) -> Gymnasium id. The source
-# of truth is the C++ registry (src/envs/registry.h and each env's EnvSpec::id); keep this one
-# table in step with it until chdqn can print it. An id not listed here still loads, labelled
-# by `env_label`, and is reported after these.
-ENVS = {
-    "cartpole": "CartPole-v1",
-    "mountaincar": "MountainCar-v0",
-    "acrobot": "Acrobot-v1",
-    "pendulum": "Pendulum-v1",
-}
+import formats
+
+# The environments, in the registry's (the paper's) order: label (the sweep's name) -> Gymnasium
+# id, as chdqn prints them (`chdqn formats`: scripts/formats.json, read by scripts/formats.py).
+# An id not listed here still loads, labelled by `env_label`, and is reported after these.
+ENVS = formats.ENVS
 
 
 def env_label(gym_id):
@@ -207,7 +203,7 @@ class Run:
     @property
     def usable(self):
         """Completed, and its files agree with its summary: the runs the statistics use."""
-        return self.status == "completed" and not self.excluded
+        return self.status == formats.COMPLETED and not self.excluded
 
     @property
     def returns(self):
@@ -226,12 +222,16 @@ class Run:
         return math.nan if t is None else float(t)
 
 
-RUN_FILES = ("config.yaml", "summary.json", "curve.csv", "eval.csv")   # what reports read
+# What reports read (file names: scripts/formats.py).
+RUN_FILES = tuple(formats.RUN_FILES[k] for k in ("config", "summary", "curve", "eval"))
 
-# The statuses chdqn writes into summary.json (src/dqn/run_status.cpp; "pending" and "partial"
-# name folders without one). A summary.json with any other word is unreadable.
-SUMMARY_STATUSES = ("completed", "diverged", "interrupted", "failed")
-DONE = ("completed", "diverged")
+# The statuses chdqn writes into summary.json (scripts/formats.py, from src/dqn/run_status.h;
+# "pending" and "partial" name folders without one). A summary.json with any other word is
+# unreadable. DONE: nothing left to run.
+SUMMARY_STATUSES = formats.SUMMARY_STATUSES
+DONE = formats.DONE
+MISSING = "missing"         # a run plan.tsv plans that has no folder (chdqn's "pending")
+UNREADABLE = "unreadable"   # a run whose config.yaml or summary.json cannot be read
 
 
 class ReadFailure:
@@ -490,7 +490,7 @@ def _check_numbers(run, ep):
     if threshold is not None and float(threshold) != float(th):
         return f"summary.json's solve_threshold is {th:g}, config.yaml's solve.threshold {threshold:g}"
     budget = c.get("budget") or {}
-    if run.status == "completed" and budget.get("episodes"):
+    if run.status == formats.COMPLETED and budget.get("episodes"):
         if ep.size > budget["episodes"] or (not budget.get("steps") and ep.size != budget["episodes"]):
             return (f"completed with {ep.size} episodes, config.yaml's budget.episodes is "
                     f"{budget['episodes']}")
@@ -504,7 +504,7 @@ def _check_evals(run):
     the primary one among them, need them)."""
     s, e = run.summary, run.evals
     if not e:
-        if run.status == "completed":
+        if run.status == formats.COMPLETED:
             return ("completed, but eval.csv has no rows: the greedy metrics (the primary one "
                     "among them) cannot be computed")
         return ""
@@ -606,7 +606,7 @@ def load_run(path, env=None, model=None, seed=None, files=None, columns=None, re
     config.yaml; None: not checked). A run whose config.yaml or summary.json cannot be read is
     "unreadable", its place (if it has one) naming it and `excluded` saying why."""
     run = Run(path=path, env=env or "", model=model or "", seed=-1 if seed is None else seed,
-              status="missing")
+              status=MISSING)
     place = place_of(rel) if rel is not None else None
     if place is not None:
         run.env, run.model, run.seed = place[0], place[1], place[3]
@@ -624,7 +624,7 @@ def load_run(path, env=None, model=None, seed=None, files=None, columns=None, re
             run.config = config
             run.env, run.model, run.seed = (env_label(config["env"]),
                                             config["network"]["model"], config["seed"])
-            run.status = "partial"
+            run.status = formats.PARTIAL
         text = _text(files, "summary.json")
         if text is not None:
             try:
@@ -636,7 +636,7 @@ def load_run(path, env=None, model=None, seed=None, files=None, columns=None, re
             run.status = summary["status"]
         run.excluded = _one_line(check_files(run, files, columns, rel))
     except Unreadable as e:
-        run.status, run.excluded = "unreadable", _one_line(e)
+        run.status, run.excluded = UNREADABLE, _one_line(e)
         run.config, run.summary, run.curve, run.evals = {}, {}, {}, {}
     if place is not None:   # agrees with config.yaml, or the run is excluded for it
         run.env, run.model, run.seed = place[0], place[1], place[3]
@@ -650,7 +650,8 @@ def _one_line(e):
 # Statuses of a run that has not finished for good: rerunning the sweep continues or redoes it
 # (chdqn's "failed" runs resume from their last checkpoint). select_tuned.py refuses to choose,
 # and the report marks no choice, while any run of a tuning cell has one of them.
-UNFINISHED = ("missing", "partial", "interrupted", "failed")
+UNFINISHED = (MISSING,) + tuple(s for s in formats.RUN_STATUSES
+                              if s not in DONE and s != formats.PENDING)
 
 _GRID_KEY = re.compile(r"^[A-Za-z_][A-Za-z0-9_.]*=")
 
@@ -773,7 +774,7 @@ def missing_runs(root, found):
     runs = []
     for run_dir, env, model, seed in _expected_runs(root):
         if os.path.abspath(run_dir) not in seen:
-            runs.append(Run(path=run_dir, env=env, model=model, seed=seed, status="missing"))
+            runs.append(Run(path=run_dir, env=env, model=model, seed=seed, status=MISSING))
             seen.add(os.path.abspath(run_dir))
     return runs
 
@@ -787,7 +788,7 @@ def load_sweep(root):
         seen.add(os.path.abspath(dirpath))
     for run_dir, env, model, seed in _expected_runs(root):
         if os.path.abspath(run_dir) not in seen:
-            runs.append(Run(path=run_dir, env=env, model=model, seed=seed, status="missing"))
+            runs.append(Run(path=run_dir, env=env, model=model, seed=seed, status=MISSING))
             seen.add(os.path.abspath(run_dir))
     runs.sort(key=lambda r: (r.env, r.model, r.seed))
     return runs

@@ -15,10 +15,15 @@ finished run of NEW is identical to OLD's, 1 otherwise, 2 on bad input.
 import argparse
 import csv
 import json
+import os
 import sys
 from pathlib import Path
 
-CSV_FILES = ("curve.csv", "eval.csv")
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import formats  # noqa: E402
+
+CSV_FILES = (formats.RUN_FILES["curve"], formats.RUN_FILES["eval"])
+SUMMARY = formats.RUN_FILES["summary"]
 MACHINE_COLUMNS = {"wall_s"}
 # summary.json fields that measure the machine or name the binary, not the run.
 MACHINE_FIELDS = {"wall_s", "steps_per_s", "peak_rss_bytes", "peak_rss_bytes_per_member",
@@ -43,7 +48,7 @@ def summary_fields(path):
 
 def compare_run(new, old):
     """None if identical, else a short reason."""
-    if not (old / "summary.json").exists():
+    if not (old / SUMMARY).exists():
         return "missing"
     for name in CSV_FILES:
         a, b = new / name, old / name
@@ -57,7 +62,7 @@ def compare_run(new, old):
                 return f"{name} line {line}"
         if len(ra) != len(rb):
             return f"{name} has {len(ra)} lines, OLD {len(rb)}"
-    sa, sb = summary_fields(new / "summary.json"), summary_fields(old / "summary.json")
+    sa, sb = summary_fields(new / SUMMARY), summary_fields(old / SUMMARY)
     for key in sorted(set(sa) | set(sb)):
         if sa.get(key) != sb.get(key):
             return f"summary.json {key}: {sa.get(key)!r} vs {sb.get(key)!r}"
@@ -75,11 +80,11 @@ def main(argv=None):
             print(f"compare_runs: {d}: not a folder", file=sys.stderr)
             return 2
     identical, different, missing, unfinished = 0, [], [], 0
-    for summary in sorted(args.new.rglob("summary.json")):
+    for summary in sorted(args.new.rglob(SUMMARY)):
         run = summary.parent
         with open(summary) as f:
             status = json.load(f).get("status")
-        if status != "completed":
+        if status != formats.COMPLETED:
             unfinished += 1
             continue
         rel = run.relative_to(args.new)

@@ -95,6 +95,7 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import cells  # noqa: E402
 import chdqn_results as cr  # noqa: E402
+import formats  # noqa: E402
 import metrics as mt  # noqa: E402
 import stats  # noqa: E402
 
@@ -187,7 +188,7 @@ def left_out(record):
     summary.json cannot be read) or "excluded" (its files disagree); "" for any other run."""
     if not record.excluded:
         return ""
-    return "unreadable" if record.status == "unreadable" else "excluded"
+    return "unreadable" if record.status == cr.UNREADABLE else "excluded"
 
 
 def p_name(sizes):
@@ -1074,7 +1075,7 @@ def claim_scores(kind, metric, x, y, x_diverged=0, y_diverged=0):
 
 def diverged_of(groups):
     """{(env, cell label): how many of its runs diverged (status "diverged", files consistent)}."""
-    return {(e, m): sum(r.status == "diverged" and not r.excluded for r in runs)
+    return {(e, m): sum(r.status == formats.DIVERGED and not r.excluded for r in runs)
             for e, models in groups.items() for m, runs in models.items()}
 
 
@@ -1590,11 +1591,11 @@ def _make_report(root, out_dir, window, paper_path, power_sims, jobs, cache, fro
     n_used = sum(r.usable for r in runs)
     parts = [f"# Report: {os.path.basename(os.path.normpath(root))}", "",
              f"Runs: {len(runs)} planned or found; {n_used} completed and used, "
-             f"{sum(r.status == 'diverged' and not r.excluded for r in runs)} diverged, "
+             f"{sum(r.status == formats.DIVERGED and not r.excluded for r in runs)} diverged, "
              f"{len(excluded)} excluded (files disagree with summary.json), "
              + (f"{len(unreadable)} unreadable (a config.yaml or summary.json that cannot be "
                 f"read), " if unreadable else "")
-             + f"{sum(r.status not in ('completed', 'diverged') and not r.excluded for r in runs)} "
+             + f"{sum(r.status not in cr.DONE and not r.excluded for r in runs)} "
              f"missing or unfinished. Primary metric: {mt.METRICS[PRIMARY].title} "
              f"({mt.METRICS[PRIMARY].definition}).", ""]
     if excluded:

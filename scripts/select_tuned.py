@@ -57,7 +57,7 @@ def point_of(run, root):
 
 
 def score(run, metric):
-    if run.status != "completed" or run.excluded:
+    if not run.usable:
         return -math.inf
     v = metrics.METRICS[metric].value(run)
     if not math.isfinite(v):

@@ -48,6 +48,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import chdqn_results as cr  # noqa: E402
+from formats import COMPLETED, CURVE_HEADER, DIVERGED, DONE, EVAL_HEADER, PARTIAL  # noqa: E402
 
 
 @dataclass(frozen=True)
@@ -279,9 +280,6 @@ def v2_config(spec, model, seed, sweep_dir, hp):
         pendulum="pendulum:\n  torque_levels: [-2, -1, 0, 1, 2]\n" if spec.label == "pendulum" else "")
 
 
-CURVE_HEADER = ("episode,env_steps,return,shaped_return,length,epsilon,mean_loss,mean_q,"
-                "clamp_fraction,wall_s\n")
-EVAL_HEADER = "episode,env_steps,eval_mean,eval_std,eval_min,eval_max,eval_episodes,wall_s\n"
 MODEL_PT_OVERHEAD = 5165   # bytes of a chdqn model.pt beyond 4 per parameter (measured)
 
 
@@ -345,8 +343,8 @@ def write_run(root, sweep_dir, spec, model, seed, n_seeds, base_seed, weights):
     rng = np.random.default_rng([base_seed, env_i, model_i, seed])
     fate = rng.random()
     if fate < 0.002:
-        return "missing"
-    status = "diverged" if fate < 0.005 else "partial" if fate < 0.006 else "completed"
+        return cr.MISSING
+    status = DIVERGED if fate < 0.005 else PARTIAL if fate < 0.006 else COMPLETED
     d = os.path.join(root, spec.label, model, f"seed{seed}")
     os.makedirs(d, exist_ok=True)
     with open(os.path.join(d, "config.yaml"), "w", encoding="utf-8") as f:
@@ -359,7 +357,7 @@ def write_run(root, sweep_dir, spec, model, seed, n_seeds, base_seed, weights):
                               shaping=spec.shaping, coef=spec.coef, threshold=spec.threshold))
     returns, greedy = learning_curve(spec, model, rng)
     episodes = spec.episodes
-    if status != "completed":
+    if status != COMPLETED:
         episodes = int(rng.integers(spec.episodes // 10, spec.episodes))
         returns, greedy = returns[:episodes], greedy[:episodes]
     lengths = episode_lengths(spec, returns)
@@ -381,7 +379,7 @@ def write_run(root, sweep_dir, spec, model, seed, n_seeds, base_seed, weights):
     with open(os.path.join(d, "curve.csv"), "w", encoding="utf-8") as f:
         f.write("".join(rows))
     points = list(range(spec.eval_every, episodes + 1, spec.eval_every))
-    if status == "completed" and points[-1] != episodes:
+    if status == COMPLETED and points[-1] != episodes:
         points.append(episodes)
     evals = [EVAL_HEADER]
     final_eval = None
@@ -392,7 +390,7 @@ def write_run(root, sweep_dir, spec, model, seed, n_seeds, base_seed, weights):
                      f"{num(g.max())},10,{wall[p - 1] + 0.2:.3f}\n")
     with open(os.path.join(d, "eval.csv"), "w", encoding="utf-8") as f:
         f.write("".join(evals))
-    if status == "partial":   # cut off before chdqn wrote its summary
+    if status == PARTIAL:   # cut off before chdqn wrote its summary
         return status
     window = 100
     avgs = (np.convolve(returns, np.ones(window), "valid") / window
@@ -401,7 +399,7 @@ def write_run(root, sweep_dir, spec, model, seed, n_seeds, base_seed, weights):
     feats = features(spec, model)
     summary = {
         "best_avg": float(avgs.max()) if avgs.size else None,
-        "diverged_at_step": int(steps[-1]) if status == "diverged" else None,
+        "diverged_at_step": int(steps[-1]) if status == DIVERGED else None,
         "env": cr.env_title(spec.label),
         "env_steps": int(steps[-1]),
         "episodes": episodes,
@@ -409,7 +407,7 @@ def write_run(root, sweep_dir, spec, model, seed, n_seeds, base_seed, weights):
         "final_eval": final_eval,   # the last evaluation, whatever the status (as chdqn)
         "final_score": float(np.mean(returns[-window:])),
         "gradient_updates": int(max(0, steps[-1] - 999)),
-        "message": "non-finite loss" if status == "diverged" else "",
+        "message": "non-finite loss" if status == DIVERGED else "",
         "model": model,
         "parameters": parameters(spec, model),
         "population": n_seeds,
@@ -440,7 +438,7 @@ def write_run_v2(root, sweep_dir, spec, model, seed, n_seeds, base_seed, point, 
     env_i = list(V2_SPECS).index(spec.label)
     model_i = sum(ord(c) * 31 ** i for i, c in enumerate(model + point)) % 2 ** 31
     rng = np.random.default_rng([base_seed, 100 + env_i, model_i, seed])
-    status = "diverged" if rng.random() < 0.003 else "completed"
+    status = DIVERGED if rng.random() < 0.003 else COMPLETED
     d = os.path.join(root, spec.label, model, *([point] if point else []), f"seed{seed}")
     os.makedirs(d, exist_ok=True)
     with open(os.path.join(d, "config.yaml"), "w", encoding="utf-8") as f:
@@ -451,7 +449,7 @@ def write_run_v2(root, sweep_dir, spec, model, seed, n_seeds, base_seed, point, 
     returns, greedy = learning_curve(spec, model, rng, n_max, shift)
     lengths = episode_lengths(spec, returns)
     steps = np.cumsum(lengths)
-    budget = spec.steps if status == "completed" else int(rng.integers(spec.steps // 10, spec.steps))
+    budget = spec.steps if status == COMPLETED else int(rng.integers(spec.steps // 10, spec.steps))
     episodes = int(np.searchsorted(steps, budget, side="right"))   # completed by the budget
     returns, greedy, lengths, steps = (a[:episodes] for a in (returns, greedy, lengths, steps))
     sps = rng.uniform(200, 900)
@@ -495,7 +493,7 @@ def write_run_v2(root, sweep_dir, spec, model, seed, n_seeds, base_seed, point, 
     params = feats * h + h + h * h + h + h * spec.actions + spec.actions
     summary = {
         "best_avg": float(avgs.max()) if avgs.size else None,
-        "diverged_at_step": budget if status == "diverged" else None,
+        "diverged_at_step": budget if status == DIVERGED else None,
         "env": cr.env_title(spec.label),
         "env_steps": budget,
         "episodes": episodes,
@@ -503,7 +501,7 @@ def write_run_v2(root, sweep_dir, spec, model, seed, n_seeds, base_seed, point, 
         "final_eval": final_eval,   # the last evaluation, whatever the status (as chdqn)
         "final_score": float(np.mean(returns[-window:])) if episodes else None,
         "gradient_updates": int(max(0, budget - 999)),
-        "message": "non-finite loss" if status == "diverged" else "",
+        "message": "non-finite loss" if status == DIVERGED else "",
         "model": model,
         "parameters": params,
         "population": n_seeds,
@@ -605,7 +603,7 @@ def generate(root, seeds=1000, envs=("cartpole", "mountaincar", "acrobot"),
         f.write("job\tstatus\tenv\tmodel\tseeds\test_steps\tconfig\trun_dirs\tbudget_episodes\n")
         for (_, _, e, m, _, _, _), st in zip(tasks, statuses):
             spec = ENV_SPECS[e]
-            done = all(s in ("completed", "diverged") for s in st)
+            done = all(s in DONE for s in st)
             dirs = ",".join(f"{sweep_dir}/{e}/{m}/seed{s}" for s in seed_list)
             f.write(f"{e}/{m}\t{'done' if done else 'pending'}\t{e}\t{m}\t"
                     f"{','.join(map(str, seed_list))}\t{spec.episodes * 200}\t"

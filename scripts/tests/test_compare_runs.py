@@ -7,9 +7,9 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import compare_runs  # noqa: E402
+from formats import CURVE_HEADER, EVAL_HEADER  # noqa: E402
 
-CURVE = ("episode,env_steps,return,shaped_return,length,epsilon,mean_loss,mean_q,"
-         "clamp_fraction,wall_s\n"
+CURVE = (CURVE_HEADER +
          "1,200,-200,-200,200,0.9962,,,0,0.008\n"
          "2,400,-200,-200,200,0.9924,0.5,1.25,0,0.016\n")
 
@@ -18,7 +18,7 @@ def make_run(root, rel, curve=CURVE, status="completed", wall=1.5, final=-200.0)
     run = root / rel
     run.mkdir(parents=True)
     (run / "curve.csv").write_text(curve)
-    (run / "eval.csv").write_text("env_steps,mean_return,wall_s\n1000,-200,0.5\n")
+    (run / "eval.csv").write_text(EVAL_HEADER + "2,400,-200,0,-200,-200,10,0.5\n")
     (run / "summary.json").write_text(json.dumps(
         {"status": status, "final_score": final, "episodes": 2, "wall_s": wall,
          "steps_per_s": 400 / wall, "versions": {"git_commit": str(wall)}}))

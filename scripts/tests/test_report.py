@@ -19,6 +19,7 @@ import pytest
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 import cells  # noqa: E402
 import chdqn_results as cr  # noqa: E402
+import formats  # noqa: E402
 import metrics as mt  # noqa: E402
 import report  # noqa: E402
 
@@ -77,9 +78,7 @@ score_window: 100
 threads: 1
 """
 
-CURVE_HEADER = ("episode,env_steps,return,shaped_return,length,epsilon,mean_loss,mean_q,"
-                "clamp_fraction,wall_s\n")
-EVAL_HEADER = "episode,env_steps,eval_mean,eval_std,eval_min,eval_max,eval_episodes,wall_s\n"
+CURVE_HEADER, EVAL_HEADER = formats.CURVE_HEADER, formats.EVAL_HEADER
 
 
 def make_run(root, model, seed, level, status="completed", env="cartpole"):
@@ -159,13 +158,16 @@ def test_every_committed_config_loads_with_numbers_as_numbers():
 
 # ---------------------------------------------------------------------------- env names
 def test_env_names_live_in_one_table_that_matches_the_cpp_registry():
+    # The table is chdqn's (`chdqn formats`, scripts/formats.json; the ctest test `formats`
+    # checks it against the binary); here, against the sources, with no build needed.
+    assert cr.ENVS is formats.ENVS
     cpp = set()
     for h in glob.glob(os.path.join(ROOT, "src", "envs", "*.h")):
         with open(h, encoding="utf-8") as f:
             cpp |= set(re.findall(r'EnvSpec kSpec\{\.id = "([^"]+)"', f.read()))
-    assert cpp == set(cr.ENVS.values()), "scripts/chdqn_results.py ENVS must list src/envs' ids"
+    assert cpp == set(cr.ENVS.values()), "scripts/formats.json's envs must be src/envs' ids"
     for py in glob.glob(os.path.join(ROOT, "scripts", "*.py")):
-        if os.path.basename(py) == "chdqn_results.py":
+        if os.path.basename(py) == "chdqn_results.py":   # its docstrings' examples
             continue
         with open(py, encoding="utf-8") as f:
             text = f.read()

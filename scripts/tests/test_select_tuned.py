@@ -10,16 +10,14 @@ import pytest
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, ".."))
 import select_tuned  # noqa: E402
-
-CURVE = "episode,env_steps,return,shaped_return,length,epsilon,mean_loss,mean_q,clamp_fraction,wall_s\n"
-EVAL = "episode,env_steps,eval_mean,eval_std,eval_min,eval_max,eval_episodes,wall_s\n"
+from formats import CURVE_HEADER as CURVE, ENVS, EVAL_HEADER as EVAL  # noqa: E402
 
 
 def run(root, env, model, point, seed, evals, status="completed"):
     """A run folder whose greedy evaluation points have the means `evals`."""
     d = os.path.join(root, env, model, point, f"seed{seed}")
     os.makedirs(d)
-    gym_id = {"cartpole": "CartPole-v1", "mountaincar": "MountainCar-v0"}[env]
+    gym_id = ENVS[env]
     config = {"env": gym_id, "seed": seed, "network": {"model": model},
               "budget": {"episodes": 0, "steps": 1000}, "solve": {"threshold": 475}}
     for item in point.split(","):   # the grid point's values, as chdqn sweep sets them
