@@ -87,6 +87,12 @@ set_tests_properties(runs.lock runs.checkpoint runs.disk runs.tmpfs runs.signal 
 # The report scripts (Debian's python3 + numpy + matplotlib + pytest) and the sweep runner.
 add_test(NAME scripts COMMAND /usr/bin/python3 -m pytest -q ${CMAKE_SOURCE_DIR}/scripts/tests
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+# scripts/formats.json (what the scripts read: envs, bases, run-folder and plan formats) must be
+# byte for byte what this build's `chdqn formats --json` prints; on a difference it says how to
+# regenerate it (build/chdqn formats --json > scripts/formats.json).
+add_test(NAME formats COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/scripts/formats.py
+                              --check $<TARGET_FILE:chdqn>
+         WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 add_test(NAME sweep.tiny COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sweep_test.sh tiny)
 add_test(NAME sweep.quick COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sweep_test.sh quick)
 add_test(NAME sweep.runner COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sweep_runner_test.sh)
