@@ -22,6 +22,9 @@ import chdqn_results as cr  # noqa: E402
 import formats  # noqa: E402
 import metrics as mt  # noqa: E402
 import report  # noqa: E402
+import report_claims  # noqa: E402
+import report_tables  # noqa: E402
+import report_text  # noqa: E402
 
 ROOT = os.path.join(os.path.dirname(__file__), "..", "..")
 PAPER = os.path.join(ROOT, "experiments", "paper_results.yaml")
@@ -328,9 +331,9 @@ def test_a_cell_without_completed_runs_gives_no_data(sweep):
 
 
 def test_seed_ranges_collapse_consecutive_seeds():
-    assert report.seed_ranges([3]) == "3"
-    assert report.seed_ranges([10, 0, 1, 2, 3, 7, 9]) == "0-3, 7, 9-10"
-    assert report.seed_ranges(list(range(30))) == "0-29"
+    assert report_text.seed_ranges([3]) == "3"
+    assert report_text.seed_ranges([10, 0, 1, 2, 3, 7, 9]) == "0-3, 7, 9-10"
+    assert report_text.seed_ranges(list(range(30))) == "0-29"
 
 
 def test_a_claims_file_without_numbers_still_shows_the_papers(sweep, tmp_path):
@@ -402,21 +405,21 @@ def test_solve_faster_claim_checks_the_stated_size(tmp_path):
         rewrite(os.path.join(d, "eval.csv"),
                 lambda l: l[:2] + [l[2].replace(f",{300 + seed},0,{300 + seed},{300 + seed},",
                                                 ",480,0,480,480,")] + l[3:])
-    scores = report.sweep_scores(cells.load(root).groups())
+    scores = report_tables.sweep_scores(cells.load(root).groups())
     claim = {"env": "cartpole", "kind": "better", "x": "cheb4", "y": "mlp"}
-    j = report.judge_families(family_of(claim), scores)["f"]["claims"]["c"]
+    j = report_claims.judge_families(family_of(claim), scores)["f"]["claims"]["c"]
     assert j["metrics"]["first_eval_solve"]["verdict"] == "reproduced"     # 6 vs 6 separated
     assert j["metrics"]["solve_episode"]["verdict"] == "reproduced"
     assert j["robust"] == "robust"
-    j = report.judge_families(family_of(dict(claim, x_within=50)), scores)["f"]["claims"]["c"]
+    j = report_claims.judge_families(family_of(dict(claim, x_within=50)), scores)["f"]["claims"]["c"]
     assert j["verdict"] == "reproduced" and j["metrics"]["solve_episode"]["verdict"] == "reproduced"
-    j = report.judge_families(family_of(dict(claim, x_within=40)), scores)["f"]["claims"]["c"]
+    j = report_claims.judge_families(family_of(dict(claim, x_within=40)), scores)["f"]["claims"]["c"]
     assert j["verdict"] == "reproduced"                                    # greedy: all at 20
     late = j["metrics"]["solve_episode"]
     assert late["verdict"] == "direction reproduced, size not"
     assert "1/6 cheb4 runs over 40" in late["measured"]
     assert j["robust"] == "not robust"
-    j = report.judge_families(family_of(dict(claim, kind="less_std")), scores)["f"]["claims"]["c"]
+    j = report_claims.judge_families(family_of(dict(claim, kind="less_std")), scores)["f"]["claims"]["c"]
     assert set(j["metrics"]) == {"first_eval_solve", "solve_episode", "greedy_auc"}
 
 
@@ -427,7 +430,7 @@ def test_a_diverged_run_ranks_worst_in_every_test_and_breaks_a_stated_size():
         return {m: np.full(n, float(v)) for m in mt.METRICS}
     scores = {"cartpole": {"cheb4": cell(10), "mlp": cell(0)}}
     claim = {"env": "cartpole", "kind": "better", "x": "cheb4", "y": "mlp"}
-    judge = lambda c, d, measure="performance": report.judge_families(
+    judge = lambda c, d, measure="performance": report_claims.judge_families(
         family_of(c, measure), scores, diverged=d)["f"]["claims"]["c"]
     assert judge(claim, {})["verdict"] == "reproduced"
     # half of X's runs diverged: P(X > Y) = 1/2 (8 wins, 8 losses), no longer reproduced
@@ -449,9 +452,9 @@ def test_a_diverged_run_ranks_worst_in_every_test_and_breaks_a_stated_size():
 
 
 def test_unknown_claim_kind_is_an_error(sweep):
-    scores = report.sweep_scores(cells.load(sweep).groups())
+    scores = report_tables.sweep_scores(cells.load(sweep).groups())
     with pytest.raises(SystemExit, match="claim kind 'greater'"):
-        report.judge_families(family_of({"env": "cartpole", "kind": "greater", "x": "cheb4",
+        report_claims.judge_families(family_of({"env": "cartpole", "kind": "greater", "x": "cheb4",
                                          "y": "mlp"}, "performance"), scores)
 
 
@@ -462,7 +465,7 @@ def test_committed_claims_file_is_well_formed():
         assert fam["measure"] in ("performance", "efficiency") and fam["title"]
         for cid, c in fam["claims"].items():
             ids.append(cid)
-            assert c["kind"] in report.KINDS and c["env"] in cr.ENVS and c["x"] != c["y"]
+            assert c["kind"] in report_claims.KINDS and c["env"] in cr.ENVS and c["x"] != c["y"]
             assert c["text"] and ("x_within" not in c or fam["measure"] == "efficiency")
     assert len(ids) == len(set(ids))
 

@@ -16,6 +16,8 @@ import pytest
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 import report  # noqa: E402
+import report_build  # noqa: E402
+import report_figures  # noqa: E402
 from test_report import PAPER, make_run, sweep  # noqa: E402,F401
 
 
@@ -43,7 +45,7 @@ def full_disk_for(monkeypatch, name):
         if "w" in mode and os.path.basename(str(path)) == name:
             return real("/dev/full", mode, *a, **k)
         return real(path, mode, *a, **k)
-    monkeypatch.setattr(report, "open", fake, raising=False)
+    monkeypatch.setattr(report_build, "open", fake, raising=False)
 
 
 @pytest.mark.parametrize("name", ["table_cartpole.md", "table1.tex", "curves_cartpole.png",
@@ -85,12 +87,12 @@ def test_a_new_report_replaces_the_old_one_whole(sweep):
     first = snapshot(out)
     # again: the figures are linked from the old report (not drawn), the bytes the same
     drawn = []
-    real = report.save_figure
-    report.save_figure = lambda *a, **k: drawn.append(a[2]) or real(*a, **k)
+    real = report_figures.save_figure
+    report_figures.save_figure = lambda *a, **k: drawn.append(a[2]) or real(*a, **k)
     try:
         report.make_report(sweep, paper_path=PAPER, power_sims=500, jobs=1)
     finally:
-        report.save_figure = real
+        report_figures.save_figure = real
     assert drawn == [] and snapshot(out) == first
 
 
@@ -111,7 +113,7 @@ def test_the_temporary_folder_of_a_killed_report_is_cleared(sweep):
 def test_without_an_atomic_exchange_the_two_renames_still_replace_the_report(sweep, monkeypatch):
     out = os.path.join(sweep, "report")
     report.make_report(sweep, paper_path=PAPER, power_sims=500, jobs=1)
-    monkeypatch.setattr(report, "_exchange", lambda a, b: False)
+    monkeypatch.setattr(report_build, "_exchange", lambda a, b: False)
     os.remove(os.path.join(sweep, "cartpole", "mlp", "seed2", "summary.json"))
     report.make_report(sweep, paper_path=PAPER, power_sims=500, jobs=1)
     table = open(os.path.join(out, "table_cartpole.md"), encoding="utf-8").read()

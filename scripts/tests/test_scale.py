@@ -20,6 +20,9 @@ import aggregate  # noqa: E402
 import cells  # noqa: E402
 import chdqn_results as cr  # noqa: E402
 import report  # noqa: E402
+import report_figures  # noqa: E402
+import report_tables  # noqa: E402
+import report_text  # noqa: E402
 import stats  # noqa: E402
 import synth_runs  # noqa: E402
 
@@ -225,8 +228,8 @@ def test_report_with_caches_and_jobs_is_the_report_without(synth, tmp_path):
     same_reports(plain, warm)
     # figures whose files already hold what their data draw are not drawn again
     drawn = []
-    real_save = report.save_figure
-    report.save_figure = lambda *a, **k: drawn.append(a[2]) or real_save(*a, **k)
+    real_save = report_figures.save_figure
+    report_figures.save_figure = lambda *a, **k: drawn.append(a[2]) or real_save(*a, **k)
     try:
         make_report(synth, warm)
         assert drawn == []
@@ -235,7 +238,7 @@ def test_report_with_caches_and_jobs_is_the_report_without(synth, tmp_path):
         os.remove(os.path.join(warm, "curves_cartpole.png"))
         make_report(synth, warm)
     finally:
-        report.save_figure = real_save
+        report_figures.save_figure = real_save
     assert sorted(os.path.basename(d) for d in drawn) == ["curves_cartpole", "profile_acrobot"]
     same_reports(plain, warm)
     md = open(os.path.join(warm, "report.md")).read()
@@ -274,11 +277,11 @@ def test_large_cells_take_the_normal_approximation_and_say_so(tmp_path):
     print(f"\n240 synthetic runs: cold report {t1 - t0:.1f} s, warm {t2 - t1:.1f} s")
     same_reports(out, str(tmp_path / "b"))
     table = open(os.path.join(out, "table_cartpole.md")).read()
-    assert "; p (normal approx.) |" in table and report.P_RULE in table
+    assert "; p (normal approx.) |" in table and report_text.P_RULE in table
     v = open(os.path.join(out, "verdicts_paper_performance.md")).read()
-    assert "| p (normal approx.) | p Holm |" in v and report.P_RULE in v
+    assert "| p (normal approx.) | p Holm |" in v and report_text.P_RULE in v
     s = json.load(open(os.path.join(out, "stats.json")))
-    scores = report.sweep_scores(cells.load(root).groups())["cartpole"]
+    scores = report_tables.sweep_scores(cells.load(root).groups())["cartpole"]
     x, y = scores["cheb4"]["greedy_final"], scores["mlp"]["greedy_final"]
     assert x.size > 50 and y.size > 50
     assert s["cells"]["cartpole"]["cheb4"]["vs_baseline"]["p"] == stats.asymptotic_p(x, y)

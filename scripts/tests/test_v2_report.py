@@ -17,8 +17,12 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, ".."))
 import aggregate  # noqa: E402
 import chdqn_results as cr  # noqa: E402
+import formats  # noqa: E402
 import metrics as mt  # noqa: E402
 import report  # noqa: E402
+import report_claims  # noqa: E402
+import report_figures  # noqa: E402
+import report_tables  # noqa: E402
 import select_tuned  # noqa: E402
 import stats  # noqa: E402
 import synth_runs  # noqa: E402
@@ -129,7 +133,7 @@ def test_greedy_evaluation_figures_and_table1_per_model(v2):
 def test_the_eval_band_is_the_iqm_at_each_point(v2):
     sweep = report.cells.load(v2[0], jobs=1)
     runs = sweep.groups()["pendulum"]["cheb4"]
-    band = report.eval_band(runs)
+    band = report_figures.eval_band(runs)
     assert band["steps"] == list(range(10_000, 100_001, 10_000)) and band["runs"] == SEEDS
     last = [r.evals[-1][1] for r in runs if r.usable]
     assert band["iqm"][-1] == pytest.approx(stats.iqm(np.array(last)))
@@ -219,7 +223,7 @@ def test_a_familys_own_margin_overrides_the_files_and_the_default_applies_withou
         fams = json.load(f)["families"]
     assert fams["equivalences"]["margin"] == [0.4, 0.6] and fams["paper_area"]["margin"] == [0.29, 0.71]
     for cid, c in fams["equivalences"]["claims"].items():
-        x, y = (report.sweep_scores(report.cells.load(v2[0], jobs=1).groups())[c["env"]][m]["greedy_final"]
+        x, y = (report_tables.sweep_scores(report.cells.load(v2[0], jobs=1).groups())[c["env"]][m]["greedy_final"]
                 for m in (c["x"], c["y"]))
         assert c["metrics"]["greedy_final"]["tost_p"] == pytest.approx(stats.tost(x, y, (0.4, 0.6)))
     with open(os.path.join(out, "verdicts_equivalences.md"), encoding="utf-8") as f:
@@ -237,7 +241,7 @@ def test_the_solve_band_counts_runs_at_the_threshold_by_each_point(v2):
     sweep = report.cells.load(v2[0], jobs=1)
     for env in synth_runs.V2_SPECS:
         runs = [r for r in sweep.groups()[env]["mlp"] if r.usable]
-        band = report.eval_band(runs)
+        band = report_figures.eval_band(runs)
         threshold = runs[0].config["solve"]["threshold"]
         assert band["threshold"] == threshold
         for i, step in enumerate(band["steps"]):
@@ -271,7 +275,7 @@ def test_the_agreement_table_counts_each_claims_words_under_every_metric(v2):
             assert a["others"] == {m: w for m, w in words.items() if w != c["verdict"]}
             assert (a["verdict"], a["robust"]) == (c["verdict"], c["robust"])
             assert f"| `{fid}` | `{cid}` | **{c['verdict']}** | {c['robust']} | {a['agree']} of {a['of']} |" in lines
-    assert report.ROBUST_TEXT in lines
+    assert report_claims.ROBUST_TEXT in lines
     text = open(os.path.join(v2[0], "report", "report.md"), encoding="utf-8").read()
     assert "## How many metrics agree with each verdict" in text
 
@@ -287,15 +291,15 @@ def test_the_secondary_spread_table_is_brown_forsythe_and_fisher_on_the_primary(
             x = np.array(st["cells"][env][m]["metrics"]["greedy_final"]["values"])
             assert s["bf_p"] == pytest.approx(sps.levene(x, y, center="median").pvalue)
             assert s["sd_ratio"] == pytest.approx(np.std(x, ddof=1) / np.std(y, ddof=1))
-            if env not in report.SCORE_BOUNDS:
+            if env not in report_claims.SCORE_BOUNDS:
                 assert s["bound"] is None and s["at_bound"] is None and s["fisher_p"] is None
                 continue
-            kind, b = report.SCORE_BOUNDS[env]
+            kind, b = report_claims.SCORE_BOUNDS[env]
             k = [int(np.sum(x == b)), int(np.sum(y == b))]
             assert (s["bound_kind"], s["bound"], s["at_bound"]) == (kind, b, k)
             assert s["fisher_p"] == pytest.approx(
                 sps.fisher_exact([[k[0], x.size - k[0]], [k[1], y.size - k[1]]])[1])
-    assert "pendulum" not in report.SCORE_BOUNDS
+    assert "pendulum" not in report_claims.SCORE_BOUNDS
     # in no family, no verdict: the families are the protocol's, and the table says so
     assert set(st["families"]) == set(protocol()["families"]) - {"shaping"}
     md = open(os.path.join(v2[0], "report", "spread_secondary.md"), encoding="utf-8").read()
@@ -311,16 +315,12 @@ def test_the_secondary_spread_table_is_brown_forsythe_and_fisher_on_the_primary(
 
 
 def test_the_score_bounds_are_the_time_limits_of_the_cpp_envs():
-    """CartPole +1 per step, MountainCar and Acrobot -1 per step, up to max_episode_steps."""
-    root = os.path.join(HERE, "..", "..", "src", "envs")
-    limits = {}
-    for name in ("cartpole.h", "mountain_car.h", "acrobot.h"):
-        with open(os.path.join(root, name), encoding="utf-8") as f:
-            m = re.search(r'\.id = "([^"]+)".*?\.max_episode_steps = (\d+)', f.read(), re.S)
-        limits[cr.env_label(m.group(1))] = int(m.group(2))
-    assert report.SCORE_BOUNDS == {"cartpole": ("ceiling", +1.0 * limits["cartpole"]),
-                                   "mountaincar": ("floor", -1.0 * limits["mountaincar"]),
-                                   "acrobot": ("floor", -1.0 * limits["acrobot"])}
+    """CartPole +1 per step, MountainCar and Acrobot -1 per step, up to max_episode_steps (as
+    chdqn formats gives them: scripts/formats.json)."""
+    limits = {e["short_name"]: e["max_episode_steps"] for e in formats.FORMATS["envs"]}
+    assert report_claims.SCORE_BOUNDS == {"cartpole": ("ceiling", +1.0 * limits["cartpole"]),
+                                          "mountaincar": ("floor", -1.0 * limits["mountaincar"]),
+                                          "acrobot": ("floor", -1.0 * limits["acrobot"])}
 
 
 def test_reports_without_a_protocol_get_neither_table(v2, tune, tmp_path):
