@@ -18,8 +18,8 @@ that higher is better (report.py negates "episodes to solve" before it gets here
   scipy.stats.permutation_test with every one of the C(n+m, n) splits enumerated (tested), at
   any n, with no Monte-Carlo error and no random seed. Two-sided = 2 min(P(R <= r), P(R >= r)),
   capped at 1 (scipy's definition for both functions).
-* `holm`: Holm-Bonferroni adjusted p-values within one family (tested against
-  statsmodels.stats.multitest.multipletests(method="holm")).
+* `holm`: Holm-Bonferroni adjusted p-values within one family:
+  statsmodels.stats.multitest.multipletests(method="holm") over its finite p-values.
 * `tost`: equivalence of X and Y within the margin P(X > Y) in [0.36, 0.64] (Vargha and Delaney's
   "medium" effect A = 0.64, and its mirror) unless the claims file gives another (the v2
   protocol: [0.29, 0.71]): two one-sided Brunner-Munzel tests. See `tost`.
@@ -52,6 +52,7 @@ misses first so that they can be computed in parallel.
 
 import contextlib
 import functools
+import gc
 import hashlib
 import json
 import math
@@ -325,18 +326,27 @@ def p_value(x, y):
 
 # ----------------------------------------------------------------------------- Holm-Bonferroni
 def holm(pvalues):
-    """Holm-Bonferroni adjusted p-values (the family is the list given; NaNs are left out).
+    """Holm-Bonferroni adjusted p-values: statsmodels.stats.multitest.multipletests(
+    method="holm") over the family given, NaNs left out (multipletests would count them as tests).
 
-    p_(i) sorted ascending, m tests: adjusted p_(i) = max_{j <= i} min(1, (m - j + 1) p_(j))."""
+    p_(i) sorted ascending, m tests: adjusted p_(i) = max_{j <= i} min(1, (m - j + 1) p_(j)).
+    The same bits as the hand-written step-down this replaced, on every family of the committed
+    reports and on random families with ties (scripts/tests/test_stats.py). Imported here, on
+    first use: statsmodels brings pandas (about 370 modules), which only a judged family needs.
+    statsmodels before 0.14 (Debian 12 has 0.13.5) runs a full gc.collect() in every Holm call
+    (removed upstream, statsmodels pull request 8671): about 60-90 ms at a report's heap, 14.7 s
+    of the v2 report's 58 s (168 calls). The objects that exist are frozen for the call
+    (gc.freeze), so that collection scans only the call's own."""
+    from statsmodels.stats.multitest import multipletests
     p = np.asarray(pvalues, dtype=float)
     out = np.full(p.shape, math.nan)
     ok = np.flatnonzero(np.isfinite(p))
-    if ok.size == 0:
-        return out
-    order = ok[np.argsort(p[ok], kind="stable")]
-    m = order.size
-    adj = np.minimum(1.0, np.maximum.accumulate((m - np.arange(m)) * p[order]))
-    out[order] = adj
+    if ok.size:
+        gc.freeze()
+        try:
+            out[ok] = multipletests(p[ok], method="holm")[1]
+        finally:
+            gc.unfreeze()
     return out
 
 

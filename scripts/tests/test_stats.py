@@ -3,6 +3,7 @@
 Run: /usr/bin/python3 -m pytest scripts/tests (ctest runs it as `scripts`).
 """
 
+import glob
 import json
 import math
 import os
@@ -98,22 +99,52 @@ def test_exact_p_edge_cases():
 
 
 # ------------------------------------------------------------------------------------- Holm
-def test_holm_matches_statsmodels():
-    from statsmodels.stats.multitest import multipletests
+def step_down(p):
+    """Holm's step-down as scripts/stats.py computed it by hand before it called statsmodels:
+    p_(i) sorted ascending, m tests, adjusted p_(i) = max_{j <= i} min(1, (m - j + 1) p_(j))."""
+    p = np.asarray(p, dtype=float)
+    order = np.argsort(p, kind="stable")
+    m = order.size
+    out = np.empty(m)
+    out[order] = np.minimum(1.0, np.maximum.accumulate((m - np.arange(m)) * p[order]))
+    return out
+
+
+def test_holm_is_the_step_down_bit_for_bit():
     rng = np.random.default_rng(11)
-    for m in (1, 2, 5, 11, 25):
-        p = rng.uniform(0, 0.2, m) ** 2
-        p[rng.integers(0, m)] = p[0]           # a tie
-        ref = multipletests(p, method="holm")[1]
-        assert np.allclose(stats.holm(p), ref, rtol=0, atol=1e-15)
+    for trial in range(2000):
+        m = int(rng.integers(1, 30))
+        p = rng.uniform(0, 1, m) ** rng.uniform(0.5, 4)   # small ones, and sums over 1
+        for _ in range(int(rng.integers(0, 3))):
+            p[rng.integers(0, m)] = p[rng.integers(0, m)]   # ties
+        assert stats.holm(p).tobytes() == step_down(p).tobytes(), p
 
 
 def test_holm_leaves_out_nan():
-    from statsmodels.stats.multitest import multipletests
     p = [0.01, math.nan, 0.04, 0.03]
     out = stats.holm(p)
     assert math.isnan(out[1])
-    assert np.allclose(out[[0, 2, 3]], multipletests([0.01, 0.04, 0.03], method="holm")[1])
+    assert out[[0, 2, 3]].tolist() == step_down([0.01, 0.04, 0.03]).tolist() == [0.03, 0.06, 0.06]
+    assert np.isnan(stats.holm([math.nan])).all() and stats.holm([]).size == 0
+
+
+def test_holm_gives_every_committed_reports_adjusted_p_values():
+    """Each family's p and TOST p under each metric, Holm-adjusted again: the p_holm and
+    tost_holm that results/*/report/stats.json hold, to the bit."""
+    root = os.path.join(os.path.dirname(__file__), "..", "..", "results")
+    checked = 0
+    for path in sorted(glob.glob(os.path.join(root, "*", "report", "stats.json"))):
+        with open(path, encoding="utf-8") as f:
+            families = json.load(f)["families"]
+        for fam in families.values():
+            for metric in {m for c in fam["claims"].values() for m in c["metrics"]}:
+                tested = [c["metrics"][metric] for c in fam["claims"].values()
+                          if "p" in c["metrics"].get(metric, {})]
+                for key, adjusted in (("p", "p_holm"), ("tost_p", "tost_holm")):
+                    got = stats.holm([j[key] for j in tested]).tolist()
+                    assert got == [j[adjusted] for j in tested], (path, metric, key)
+                    checked += len(tested)
+    assert checked > 1000
 
 
 # ------------------------------------------------------------------------------- bootstrap
