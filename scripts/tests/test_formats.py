@@ -13,6 +13,7 @@ import stat
 import sys
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
+import cells  # noqa: E402
 import chdqn_results as cr  # noqa: E402
 import compare_runs  # noqa: E402
 import formats  # noqa: E402
@@ -48,6 +49,7 @@ def test_the_status_words_the_scripts_use():
 def test_summary_keys_the_scripts_read_or_write_are_chdqns():
     keys = set(formats.SUMMARY_KEYS)
     assert set(cr._SUMMARY_KEYS) | set(cr._SUMMARY_OPTIONAL) <= keys
+    assert set(cells.SUMMARY_KEYS) <= keys
     assert compare_runs.MACHINE_FIELDS <= keys
 
 
