@@ -56,9 +56,8 @@ mkdir -p "$dir"
 if [ -n "$baseline" ]; then
   base="$dir/baseline-$baseline"
   mkdir -p "$base"
-  for f in report.py stats.py metrics.py chdqn_results.py; do
-    git show "$baseline:scripts/$f" > "$base/$f"
-  done
+  # the whole scripts/ folder of REV: its report.py imports whatever modules it had then
+  git archive "$baseline" scripts | tar -x -C "$base" --strip-components=1
 fi
 
 # measure LABEL CMD...: runs CMD under /usr/bin/time, prints one line
