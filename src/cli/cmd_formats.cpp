@@ -3,7 +3,7 @@
 //   registered environments (envs/registry.h) and feature bases (nets/basis.h), the files of a
 //   run folder and their formats - curve.csv's and eval.csv's columns, summary.json's keys, the
 //   run status words (dqn/run_files.h, dqn/run_status.h) - and plan.tsv's columns
-//   (config/sweep_progress.h). scripts/chdqn_results.py reads them from here
+//   (config/sweep_progress.h). The scripts read them from here (scripts/formats.py)
 //   (scripts/formats.json is this output, committed, and tested to stay equal to it).
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
