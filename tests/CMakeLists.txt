@@ -1,8 +1,8 @@
 # Catch2 test binaries and their registration with ctest: one ctest entry per tag group, run
 # with `--warn NoTests` so a group that matches nothing fails instead of passing silently.
-# Labels: `quick` - every Catch2 group (the unit and run-folder tests, about 2 minutes with -j2
-# once built: `scripts/test.sh -L quick`); `scripts` - the Python suite; `sweep` - the
-# end-to-end sweep, runner and Slurm tests.
+# Labels: `quick` - every Catch2 group and the formats check, the unit and run-folder tests
+# (101 s of test time, 1.7 min on one core once built: `scripts/test.sh -L quick`); `scripts` -
+# the Python suite; `sweep` - the end-to-end sweep, runner and Slurm tests.
 function(chdqn_test_group target name tags)
   add_test(NAME ${name} COMMAND ${target} "${tags}" --warn NoTests --order lex)
   set_tests_properties(${name} PROPERTIES LABELS quick)
@@ -93,6 +93,7 @@ add_test(NAME scripts COMMAND /usr/bin/python3 -m pytest -q ${CMAKE_SOURCE_DIR}/
 add_test(NAME formats COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/scripts/formats.py
                               --check $<TARGET_FILE:chdqn>
          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+set_tests_properties(formats PROPERTIES LABELS quick)
 add_test(NAME sweep.tiny COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sweep_test.sh tiny)
 add_test(NAME sweep.quick COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sweep_test.sh quick)
 add_test(NAME sweep.runner COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sweep_runner_test.sh)
