@@ -19,8 +19,12 @@ import pytest
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 import cells  # noqa: E402
 import chdqn_results as cr  # noqa: E402
+import formats  # noqa: E402
 import metrics as mt  # noqa: E402
 import report  # noqa: E402
+import report_claims  # noqa: E402
+import report_tables  # noqa: E402
+import report_text  # noqa: E402
 
 ROOT = os.path.join(os.path.dirname(__file__), "..", "..")
 PAPER = os.path.join(ROOT, "experiments", "paper_results.yaml")
@@ -77,9 +81,7 @@ score_window: 100
 threads: 1
 """
 
-CURVE_HEADER = ("episode,env_steps,return,shaped_return,length,epsilon,mean_loss,mean_q,"
-                "clamp_fraction,wall_s\n")
-EVAL_HEADER = "episode,env_steps,eval_mean,eval_std,eval_min,eval_max,eval_episodes,wall_s\n"
+CURVE_HEADER, EVAL_HEADER = formats.CURVE_HEADER, formats.EVAL_HEADER
 
 
 def make_run(root, model, seed, level, status="completed", env="cartpole"):
@@ -159,13 +161,16 @@ def test_every_committed_config_loads_with_numbers_as_numbers():
 
 # ---------------------------------------------------------------------------- env names
 def test_env_names_live_in_one_table_that_matches_the_cpp_registry():
+    # The table is chdqn's (`chdqn formats`, scripts/formats.json; the ctest test `formats`
+    # checks it against the binary); here, against the sources, with no build needed.
+    assert cr.ENVS is formats.ENVS
     cpp = set()
     for h in glob.glob(os.path.join(ROOT, "src", "envs", "*.h")):
         with open(h, encoding="utf-8") as f:
             cpp |= set(re.findall(r'EnvSpec kSpec\{\.id = "([^"]+)"', f.read()))
-    assert cpp == set(cr.ENVS.values()), "scripts/chdqn_results.py ENVS must list src/envs' ids"
+    assert cpp == set(cr.ENVS.values()), "scripts/formats.json's envs must be src/envs' ids"
     for py in glob.glob(os.path.join(ROOT, "scripts", "*.py")):
-        if os.path.basename(py) == "chdqn_results.py":
+        if os.path.basename(py) == "chdqn_results.py":   # its docstrings' examples
             continue
         with open(py, encoding="utf-8") as f:
             text = f.read()
@@ -326,9 +331,9 @@ def test_a_cell_without_completed_runs_gives_no_data(sweep):
 
 
 def test_seed_ranges_collapse_consecutive_seeds():
-    assert report.seed_ranges([3]) == "3"
-    assert report.seed_ranges([10, 0, 1, 2, 3, 7, 9]) == "0-3, 7, 9-10"
-    assert report.seed_ranges(list(range(30))) == "0-29"
+    assert report_text.seed_ranges([3]) == "3"
+    assert report_text.seed_ranges([10, 0, 1, 2, 3, 7, 9]) == "0-3, 7, 9-10"
+    assert report_text.seed_ranges(list(range(30))) == "0-29"
 
 
 def test_a_claims_file_without_numbers_still_shows_the_papers(sweep, tmp_path):
@@ -400,21 +405,21 @@ def test_solve_faster_claim_checks_the_stated_size(tmp_path):
         rewrite(os.path.join(d, "eval.csv"),
                 lambda l: l[:2] + [l[2].replace(f",{300 + seed},0,{300 + seed},{300 + seed},",
                                                 ",480,0,480,480,")] + l[3:])
-    scores = report.sweep_scores(cells.load(root).groups())
+    scores = report_tables.sweep_scores(cells.load(root).groups())
     claim = {"env": "cartpole", "kind": "better", "x": "cheb4", "y": "mlp"}
-    j = report.judge_families(family_of(claim), scores)["f"]["claims"]["c"]
+    j = report_claims.judge_families(family_of(claim), scores)["f"]["claims"]["c"]
     assert j["metrics"]["first_eval_solve"]["verdict"] == "reproduced"     # 6 vs 6 separated
     assert j["metrics"]["solve_episode"]["verdict"] == "reproduced"
     assert j["robust"] == "robust"
-    j = report.judge_families(family_of(dict(claim, x_within=50)), scores)["f"]["claims"]["c"]
+    j = report_claims.judge_families(family_of(dict(claim, x_within=50)), scores)["f"]["claims"]["c"]
     assert j["verdict"] == "reproduced" and j["metrics"]["solve_episode"]["verdict"] == "reproduced"
-    j = report.judge_families(family_of(dict(claim, x_within=40)), scores)["f"]["claims"]["c"]
+    j = report_claims.judge_families(family_of(dict(claim, x_within=40)), scores)["f"]["claims"]["c"]
     assert j["verdict"] == "reproduced"                                    # greedy: all at 20
     late = j["metrics"]["solve_episode"]
     assert late["verdict"] == "direction reproduced, size not"
     assert "1/6 cheb4 runs over 40" in late["measured"]
     assert j["robust"] == "not robust"
-    j = report.judge_families(family_of(dict(claim, kind="less_std")), scores)["f"]["claims"]["c"]
+    j = report_claims.judge_families(family_of(dict(claim, kind="less_std")), scores)["f"]["claims"]["c"]
     assert set(j["metrics"]) == {"first_eval_solve", "solve_episode", "greedy_auc"}
 
 
@@ -425,7 +430,7 @@ def test_a_diverged_run_ranks_worst_in_every_test_and_breaks_a_stated_size():
         return {m: np.full(n, float(v)) for m in mt.METRICS}
     scores = {"cartpole": {"cheb4": cell(10), "mlp": cell(0)}}
     claim = {"env": "cartpole", "kind": "better", "x": "cheb4", "y": "mlp"}
-    judge = lambda c, d, measure="performance": report.judge_families(
+    judge = lambda c, d, measure="performance": report_claims.judge_families(
         family_of(c, measure), scores, diverged=d)["f"]["claims"]["c"]
     assert judge(claim, {})["verdict"] == "reproduced"
     # half of X's runs diverged: P(X > Y) = 1/2 (8 wins, 8 losses), no longer reproduced
@@ -447,9 +452,9 @@ def test_a_diverged_run_ranks_worst_in_every_test_and_breaks_a_stated_size():
 
 
 def test_unknown_claim_kind_is_an_error(sweep):
-    scores = report.sweep_scores(cells.load(sweep).groups())
+    scores = report_tables.sweep_scores(cells.load(sweep).groups())
     with pytest.raises(SystemExit, match="claim kind 'greater'"):
-        report.judge_families(family_of({"env": "cartpole", "kind": "greater", "x": "cheb4",
+        report_claims.judge_families(family_of({"env": "cartpole", "kind": "greater", "x": "cheb4",
                                          "y": "mlp"}, "performance"), scores)
 
 
@@ -460,7 +465,7 @@ def test_committed_claims_file_is_well_formed():
         assert fam["measure"] in ("performance", "efficiency") and fam["title"]
         for cid, c in fam["claims"].items():
             ids.append(cid)
-            assert c["kind"] in report.KINDS and c["env"] in cr.ENVS and c["x"] != c["y"]
+            assert c["kind"] in report_claims.KINDS and c["env"] in cr.ENVS and c["x"] != c["y"]
             assert c["text"] and ("x_within" not in c or fam["measure"] == "efficiency")
     assert len(ids) == len(set(ids))
 
