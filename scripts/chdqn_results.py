@@ -33,6 +33,7 @@ import json
 import math
 import os
 import re
+import sys
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -800,3 +801,14 @@ def group(runs):
     for r in runs:
         out.setdefault(r.env, {}).setdefault(r.model, []).append(r)
     return out
+
+
+def emit_text(text, out=None):
+    """Prints a generated text and, with `out`, writes it there whole or not at all (a
+    temporary file beside it, then a rename): the committed tables the scripts regenerate."""
+    sys.stdout.write(text)
+    if out:
+        tmp = out + ".tmp"
+        with open(tmp, "w", encoding="utf-8") as f:
+            f.write(text)
+        os.replace(tmp, out)

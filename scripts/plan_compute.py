@@ -40,6 +40,7 @@ import sys
 import yaml
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import chdqn_results as cr  # noqa: E402
 import study_compute as sc  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -409,12 +410,7 @@ def main(argv=None):
     except (InputError, sc.InputError, OSError, ValueError) as e:
         print(f"plan_compute.py: {e}", file=sys.stderr)
         return 2
-    sys.stdout.write(out)
-    if a.out:
-        tmp = a.out + ".tmp"
-        with open(tmp, "w", encoding="utf-8") as f:
-            f.write(out)
-        os.replace(tmp, a.out)
+    cr.emit_text(out, a.out)
     return 0
 
 

@@ -596,12 +596,7 @@ def main(argv=None):
               f"{a.study_sims:,} simulated studies.", "", t3, "",
               summary, ""]
     text = "\n".join(parts)
-    sys.stdout.write(text)
-    if a.out:
-        tmp = a.out + ".tmp"
-        with open(tmp, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.replace(tmp, a.out)
+    cr.emit_text(text, a.out)
     return 0
 
 

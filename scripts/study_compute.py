@@ -239,12 +239,7 @@ def main(argv=None):
     binaries = sorted({b for r in rows for b in r["binaries"]})
     cpus = sorted({c for r in rows for c in r["cpus"]})
     text += f"\nchdqn: {'; '.join(binaries)}. CPU: {'; '.join(cpus)}.\n"
-    sys.stdout.write(text)
-    if a.out:
-        tmp = a.out + ".tmp"
-        with open(tmp, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.replace(tmp, a.out)
+    cr.emit_text(text, a.out)
     return 0
 
 

@@ -101,12 +101,7 @@ def main(argv=None):
         "## MountainCar: training solve at episode resolution", "",
         "The trailing 100-episode training mean at the threshold (-110); a run that never gets "
         "there within v2's 300k steps counts as never.", "", mountaincar_600(g["mountaincar"]), ""])
-    sys.stdout.write(text)
-    if a.out:
-        tmp = a.out + ".tmp"
-        with open(tmp, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.replace(tmp, a.out)
+    cr.emit_text(text, a.out)
     return 0
 
 
