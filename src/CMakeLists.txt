@@ -1,6 +1,6 @@
 # Libraries, lowest first; dependencies point one way (docs/architecture.md):
 #   chdqn_envs, chdqn_runs (plain C++) <- chdqn_core (LibTorch: networks, trainer)
-#   <- chdqn_config (YAML) <- the `chdqn` command line.
+#   <- chdqn_bench (benchmarks), chdqn_config (YAML) <- the `chdqn` command line.
 
 # --- build info (git commit) ---------------------------------------------------------------
 set_source_files_properties(${CHDQN_VERSION_FILE} PROPERTIES GENERATED TRUE)
@@ -61,13 +61,21 @@ add_library(chdqn_core STATIC
   dqn/progress.cpp
   dqn/run.cpp
   dqn/train.cpp
-  dqn/bench.cpp
-  dqn/bench_network.cpp)
+  bench/bench.cpp
+  bench/bench_network.cpp)
 target_include_directories(chdqn_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(chdqn_core
   PUBLIC chdqn_envs chdqn_runs chdqn_version torch fmt::fmt spdlog::spdlog
   PRIVATE nlohmann_json::nlohmann_json ZLIB::ZLIB chdqn_options ${CMAKE_DL_LIBS})
 target_precompile_headers(chdqn_core PRIVATE <torch/torch.h>)
+
+# --- benchmarks (`chdqn bench`): not in the production library ---------------------------------
+add_library(chdqn_bench STATIC
+  bench/bench.cpp
+  bench/bench_network.cpp)
+target_include_directories(chdqn_bench PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(chdqn_bench PUBLIC chdqn_core PRIVATE chdqn_options)
+target_precompile_headers(chdqn_bench REUSE_FROM chdqn_core)
 
 # --- configuration: the only code that includes yaml-cpp -------------------------------------
 add_library(chdqn_config STATIC
@@ -95,7 +103,7 @@ add_executable(chdqn-torch
   cli/cmd_bench.cpp
   cli/cmd_config.cpp
   cli/cmd_formats.cpp)
-target_link_libraries(chdqn-torch PRIVATE chdqn_sweep_follow chdqn_core chdqn_config chdqn_envs
+target_link_libraries(chdqn-torch PRIVATE chdqn_sweep_follow chdqn_bench chdqn_core chdqn_config chdqn_envs
                                           chdqn_version CLI11::CLI11 spdlog::spdlog
                                           nlohmann_json::nlohmann_json chdqn_options)
 # chdqn-follow: `sweep status` and `sweep eta` without LibTorch; the launcher runs it for them.

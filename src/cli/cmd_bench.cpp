@@ -22,7 +22,7 @@
 #include "cli/commands.h"
 #include "core/files.h"
 #include "core/runtime.h"
-#include "dqn/bench.h"
+#include "bench/bench.h"
 
 namespace chdqn::cli {
 namespace fs = std::filesystem;

@@ -32,7 +32,7 @@
 #include <torch/torch.h>
 
 #include "core/runtime.h"
-#include "dqn/bench.h"
+#include "bench/bench.h"
 #include "dqn/flat_adam.h"
 #include "dqn/network_options.h"
 #include "dqn/replay.h"

@@ -1,4 +1,4 @@
-#include "dqn/bench.h"
+#include "bench/bench.h"
 
 #include <unistd.h>
 #include <chrono>
