@@ -97,8 +97,8 @@ TEST_CASE("every registered basis: a spec that describes its module", "[bases]")
   for (const BasisSpec* b : bases()) labels.push_back(b->label);
   std::sort(labels.begin(), labels.end());
   CHECK(std::adjacent_find(labels.begin(), labels.end()) == labels.end());
-  CHECK_THROWS_WITH(basis_spec("hermite"), Catch::Contains("unknown basis 'hermite'") &&
-                                               Catch::Contains(basis_names()));
+  CHECK_THROWS_WITH(basis_spec("hermite"),
+                    Catch::Contains("unknown basis 'hermite'") && Catch::Contains(basis_names()));
 }
 
 TEST_CASE("every registered basis: autograd agrees with finite differences", "[bases]") {
@@ -131,7 +131,8 @@ TEST_CASE("every registered basis: autograd agrees with finite differences", "[b
         flat[i] = x0 - h;
         const double minus = f(z.detach()).item<double>();
         flat[i] = x0;
-        CHECK(gflat[i].item<double>() == Approx((plus - minus) / (2 * h)).epsilon(1e-5).margin(1e-6));
+        CHECK(gflat[i].item<double>() ==
+              Approx((plus - minus) / (2 * h)).epsilon(1e-5).margin(1e-6));
       }
     };
     {

@@ -140,7 +140,8 @@ TEST_CASE("default normaliser bounds: the values and why", "[env][conformance]")
   CHECK_FALSE(same_as_obs_space.operator()<CartPole>());
 }
 
-TEMPLATE_LIST_TEST_CASE("same seed gives the same trajectory, another seed another", "[env][conformance]", RegisteredEnvs) {
+TEMPLATE_LIST_TEST_CASE("same seed gives the same trajectory, another seed another",
+                        "[env][conformance]", RegisteredEnvs) {
   const auto a = random_rollout<TestType>(7, 5);
   const auto b = random_rollout<TestType>(7, 5);
   const auto c = random_rollout<TestType>(8, 5);
@@ -148,7 +149,8 @@ TEMPLATE_LIST_TEST_CASE("same seed gives the same trajectory, another seed anoth
   CHECK(a != c);
 }
 
-TEMPLATE_LIST_TEST_CASE("observations stay inside the spec bounds", "[env][conformance]", RegisteredEnvs) {
+TEMPLATE_LIST_TEST_CASE("observations stay inside the spec bounds", "[env][conformance]",
+                        RegisteredEnvs) {
   Rng rng(3, Stream::kEnvReset);
   Rng actions(3, Stream::kExploration);
   TestType env;
@@ -161,7 +163,8 @@ TEMPLATE_LIST_TEST_CASE("observations stay inside the spec bounds", "[env][confo
   }
 }
 
-TEMPLATE_LIST_TEST_CASE("truncated exactly at the time limit", "[env][conformance]", RegisteredEnvs) {
+TEMPLATE_LIST_TEST_CASE("truncated exactly at the time limit", "[env][conformance]",
+                        RegisteredEnvs) {
   Rng rng(11, Stream::kEnvReset);
   TestType env;
   env.reset(rng);

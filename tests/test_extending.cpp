@@ -29,8 +29,7 @@ int main(int argc, char** argv) {
   return Catch::Session().run(argc, argv);
 }
 
-TEST_CASE("the guide's basis: registered, named in a config, labelled, trained",
-          "[extending]") {
+TEST_CASE("the guide's basis: registered, named in a config, labelled, trained", "[extending]") {
   const BasisSpec* b = find_basis("monomial");
   REQUIRE(b != nullptr);
   test::TempDir tmp;

@@ -29,13 +29,13 @@
 #include "nets/bases/fourier.h"
 #include "nets/bases/fourier_coupled.h"
 #include "nets/basis.h"
-#include "nets/input_normalizer.h"
 #include "nets/flat_parameters.h"
 #include "nets/fused_mlp.h"
+#include "nets/input_normalizer.h"
 #include "nets/kernels/mlp_kernels.h"
+#include "nets/kernels/sgemm_haswell.h"
 #include "nets/param_table.h"
 #include "nets/q_network.h"
-#include "nets/kernels/sgemm_haswell.h"
 #include "test_util.h"
 
 using namespace chdqn;
@@ -208,16 +208,13 @@ TEST_CASE("InputNormalizer: maps [low, high] to [-1, 1], clamps, counts, keeps N
 }
 
 TEST_CASE("QNetwork: shapes, single and batched", "[nets][qnetwork]") {
-  const auto basis =
-      GENERATE(as<std::string>{}, "none", "chebyshev", "fourier", "fourier_coupled");
+  const auto basis = GENERATE(as<std::string>{}, "none", "chebyshev", "fourier", "fourier_coupled");
   CAPTURE(basis);
   QNetwork q(cartpole_options(basis, 4));
   CHECK(q->forward(torch::zeros({5, 4})).sizes() == torch::IntArrayRef({5, 2}));
   CHECK(q->forward(torch::zeros({1, 4})).sizes() == torch::IntArrayRef({1, 2}));
   CHECK(q->forward(torch::zeros({1, 5, 4})).sizes() == torch::IntArrayRef({1, 5, 2}));
-  CHECK(q->feature_dim() == (basis == "none"             ? 4
-                             : basis == "fourier_coupled" ? 625
-                                                               : 20));
+  CHECK(q->feature_dim() == (basis == "none" ? 4 : basis == "fourier_coupled" ? 625 : 20));
   CHECK(q->feature_dim() ==
         basis_spec(basis).feature_count(make_basis_args(basis_spec(basis), 4, 4, 64)));
   QNetwork pop(cartpole_options(basis, 4, 3));
@@ -411,12 +408,10 @@ struct Variant {
 };
 
 // Every feature map a QNetwork can have (fourier_coupled at N = 2 keeps it small: 81 features).
-const std::vector<Variant> kVariants = {{"none", "none", false, 4},
-                                        {"normalize_input", "none", true, 4},
-                                        {"chebyshev", "chebyshev", false, 4},
-                                        {"chebyshev N=8", "chebyshev", false, 8},
-                                        {"fourier", "fourier", false, 4},
-                                        {"fourier_coupled", "fourier_coupled", false, 2}};
+const std::vector<Variant> kVariants = {
+    {"none", "none", false, 4},           {"normalize_input", "none", true, 4},
+    {"chebyshev", "chebyshev", false, 4}, {"chebyshev N=8", "chebyshev", false, 8},
+    {"fourier", "fourier", false, 4},     {"fourier_coupled", "fourier_coupled", false, 2}};
 
 QNetwork make_network(const Variant& v, int64_t population, NetworkImplementation impl) {
   QNetworkOptions o = cartpole_options(v.basis, v.degree, population);

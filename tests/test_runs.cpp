@@ -604,10 +604,10 @@ TEST_CASE(
   c.network.basis = basis;
   // fourier_coupled: (N+1)^D features, 3^6 = 729 on Acrobot
   c.network.degree = basis == "fourier_coupled" ? 2 : 3;
-  c.network.model = basis == kNoBasis        ? "mlp"
+  c.network.model = basis == kNoBasis     ? "mlp"
                     : basis == kChebyshev ? "cheb3"
-                    : basis == "fourier"   ? "fourier"
-                                                 : "fourier_coupled";
+                    : basis == "fourier"  ? "fourier"
+                                          : "fourier_coupled";
   c.network.hidden = {32};
   c.dqn.loss = loss;
   c.dqn.max_grad_norm = max_grad_norm;

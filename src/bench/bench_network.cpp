@@ -31,8 +31,8 @@
 #include <torch/csrc/autograd/custom_function.h>
 #include <torch/torch.h>
 
-#include "core/runtime.h"
 #include "bench/bench.h"
+#include "core/runtime.h"
 #include "dqn/flat_adam.h"
 #include "dqn/network_options.h"
 #include "dqn/replay.h"

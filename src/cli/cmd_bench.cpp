@@ -19,10 +19,10 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "bench/bench.h"
 #include "cli/commands.h"
 #include "core/files.h"
 #include "core/runtime.h"
-#include "bench/bench.h"
 
 namespace chdqn::cli {
 namespace fs = std::filesystem;

@@ -55,7 +55,8 @@ Command add_params_command(CLI::App& app) {
             }
             // Every registered basis (nets/bases/) at N = 4 with its keys' defaults, and with
             // network.layer_norm: what a run of it trains (docs/networks.md, "Bases").
-            fmt::print("\n| env | basis | label | phi | replay stores | parameters | with layer_norm |\n");
+            fmt::print(
+                "\n| env | basis | label | phi | replay stores | parameters | with layer_norm |\n");
             fmt::print("|---|---|---|---:|---:|---:|---:|\n");
             for (const auto id : kEnvIds) {
               for (const BasisSpec* b : bases()) {

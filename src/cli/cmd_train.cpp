@@ -73,8 +73,8 @@ int run_train(const TrainArgs& a) {
       members.push_back(make_member(c));
     }
     set_compute_threads(base.threads);  // process-wide, so here at the edge
-    if (const RuntimeInfo rt = runtime_info(); rt.blas_kind == "openblas" &&
-                                               !reference_blas_kernels(rt) && !a.quiet) {
+    if (const RuntimeInfo rt = runtime_info();
+        rt.blas_kind == "openblas" && !reference_blas_kernels(rt) && !a.quiet) {
       spdlog::warn(
           "OpenBLAS runs its {} kernels, not the {} kernels the committed runs were made with: "
           "the results are as valid but not bit-identical to them (OPENBLAS_CORETYPE={} "

@@ -1,13 +1,13 @@
 // chdqn: starts chdqn-torch (the program, next to this file) with SIGINT, SIGTERM and SIGHUP
 // blocked.
 //
-// LibTorch takes about a second (more on a loaded machine; docs/performance.md) to load and initialise before main()
-// runs; a SIGTERM in that window would kill the process with the default action (exit 143)
-// instead of reaching the handler that makes `chdqn train` exit 3. This launcher uses only libc,
-// so it blocks the three signals within a millisecond of exec; the mask survives execv, a signal
-// that arrives meanwhile stays pending, and chdqn-torch's main() delivers it to the handler
-// when it installs it (core/signals.h). The pid does not change (execv), so Slurm, the sweep
-// runner and the run-folder lock see one process.
+// LibTorch takes about a second (more on a loaded machine; docs/performance.md) to load and
+// initialise before main() runs; a SIGTERM in that window would kill the process with the default
+// action (exit 143) instead of reaching the handler that makes `chdqn train` exit 3. This launcher
+// uses only libc, so it blocks the three signals within a millisecond of exec; the mask survives
+// execv, a signal that arrives meanwhile stays pending, and chdqn-torch's main() delivers it to the
+// handler when it installs it (core/signals.h). The pid does not change (execv), so Slurm, the
+// sweep runner and the run-folder lock see one process.
 //
 // `chdqn sweep status` and `chdqn sweep eta` go to chdqn-follow instead, the same two commands
 // without LibTorch (cli/sweep_follow.h): a sweep runner calls them while its jobs use every core.

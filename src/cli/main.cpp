@@ -34,8 +34,8 @@ int main(int argc, char** argv) {
   spdlog::set_pattern("%Y-%m-%d %H:%M:%S %^%l%$ %v");
 
   const std::vector<Command> commands = {
-      add_replay_command(app), add_params_command(app), add_train_command(app),
-      add_sweep_command(app),  add_bench_command(app),  add_config_command(app),
+      add_replay_command(app),  add_params_command(app), add_train_command(app),
+      add_sweep_command(app),   add_bench_command(app),  add_config_command(app),
       add_formats_command(app),
   };
 

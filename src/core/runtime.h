@@ -15,8 +15,8 @@ struct RuntimeInfo {
   // OpenBLAS. They fix the rounding: the committed runs were made with the Haswell kernels
   // (the machines set OPENBLAS_CORETYPE=Haswell), and rerun bit-identically only with them.
   std::string blas_core;
-  int blas_threads = -1;     // openblas_get_num_threads(), -1 if unknown
-  int torch_threads = -1;    // at::get_num_threads()
+  int blas_threads = -1;   // openblas_get_num_threads(), -1 if unknown
+  int torch_threads = -1;  // at::get_num_threads()
   int torch_interop_threads = -1;
   std::string torch_version;
 };

@@ -12,8 +12,8 @@
 
 #include "core/errors.h"
 #include "dqn/config_schema.h"
-#include "envs/registry.h"
 #include "dqn/resources.h"
+#include "envs/registry.h"
 #include "nets/param_table.h"
 
 namespace chdqn {

@@ -15,20 +15,20 @@
 namespace chdqn {
 
 struct NetworkConfig {
-  std::string model;                        // label in run names and reports; empty: derived
-                                            //   from the network (model_label below)
+  std::string model;                          // label in run names and reports; empty: derived
+                                              //   from the network (model_label below)
   std::string basis = std::string(kNoBasis);  // a registered basis (nets/basis.h): none,
                                               //   chebyshev, fourier, ...
-  int degree = 4;                           // N of the basis (chebyshev: features T0..TN)
-  BasisValues basis_values;                 // the basis' own keys: "<basis>.<key>" -> value for
-                                            //   network.<basis>.<key> (absent: its default)
-  bool layer_norm = false;                  // LayerNorm after each hidden Linear (before ReLU)
-  std::vector<int> hidden = {64, 64};       // hidden layer widths (ReLU after each)
-  std::string activation = "relu";          // only relu (the paper's)
-  bool normalize_input = false;             // basis none: feed the normalised, clamped state
-  bool match_chebyshev_parameters = false;  // basis none: widen the hidden layers to the
-                                            //   parameter count of the Ch-DQN of `degree`
-                                            //   (the mlp_wide control)
+  int degree = 4;                             // N of the basis (chebyshev: features T0..TN)
+  BasisValues basis_values;                   // the basis' own keys: "<basis>.<key>" -> value for
+                                              //   network.<basis>.<key> (absent: its default)
+  bool layer_norm = false;                    // LayerNorm after each hidden Linear (before ReLU)
+  std::vector<int> hidden = {64, 64};         // hidden layer widths (ReLU after each)
+  std::string activation = "relu";            // only relu (the paper's)
+  bool normalize_input = false;               // basis none: feed the normalised, clamped state
+  bool match_chebyshev_parameters = false;    // basis none: widen the hidden layers to the
+                                              //   parameter count of the Ch-DQN of `degree`
+                                              //   (the mlp_wide control)
   // reference | fast: how the network computes (nets/implementation.h), the same numbers
   NetworkImplementation implementation = NetworkImplementation::kFast;
 

@@ -622,18 +622,18 @@ std::string bases_table() {
       "it is |\n|---|---|---|---|---|---|\n";
   for (const BasisSpec* b : bases()) {
     std::vector<std::string> keys;
-    for (const BasisKey& k : b->keys) keys.push_back(fmt::format("`network.{}.{}`", b->name, k.name));
-    std::string label = b->name == kNoBasis ? "`mlp`, `mlp_norm`, `mlp_wide`N, `mlp_norm_wide`N"
-                                            : fmt::format("`{}`{}", b->label,
-                                                          b->uses_degree ? "N" : "");
+    for (const BasisKey& k : b->keys)
+      keys.push_back(fmt::format("`network.{}.{}`", b->name, k.name));
+    std::string label = b->name == kNoBasis
+                            ? "`mlp`, `mlp_norm`, `mlp_wide`N, `mlp_norm_wide`N"
+                            : fmt::format("`{}`{}", b->label, b->uses_degree ? "N" : "");
     // The feature count, from the spec, for one and for two dimensions at N = 4.
-    const auto count = [&](int64_t d) {
-      return b->feature_count(make_basis_args(*b, d, 4, 64));
-    };
-    out += fmt::format("| `{}` | {} | {} at N = 4: {} (D = 1), {} (D = 2) | {} | {} | {} |\n", b->name,
-                       label, b->first_hidden_layer ? "the first hidden width" : "phi:", count(1),
-                       count(2), b->learned ? "yes" : "no",
-                       keys.empty() ? "-" : fmt::format("{}", fmt::join(keys, ", ")), b->doc);
+    const auto count = [&](int64_t d) { return b->feature_count(make_basis_args(*b, d, 4, 64)); };
+    out +=
+        fmt::format("| `{}` | {} | {} at N = 4: {} (D = 1), {} (D = 2) | {} | {} | {} |\n", b->name,
+                    label, b->first_hidden_layer ? "the first hidden width" : "phi:", count(1),
+                    count(2), b->learned ? "yes" : "no",
+                    keys.empty() ? "-" : fmt::format("{}", fmt::join(keys, ", ")), b->doc);
   }
   return out + "\nEvery label takes `_ln` with `network.layer_norm: true` (`cheb4_ln`).\n";
 }

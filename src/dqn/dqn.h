@@ -144,7 +144,7 @@ Dqn<Env>::Dqn(const RunConfig& config, const std::vector<uint64_t>& seeds)
                             .explore_rng = Rng(seed, Stream::kExploration)});
     replay_rngs_.emplace_back(seed, Stream::kReplay);
   }
-  policy_->initialize(init_seeds);  // every weight re-drawn from the member's own seed
+  policy_->initialize(init_seeds);        // every weight re-drawn from the member's own seed
   policy_->initialize_basis(basis_rngs);  // and the basis' own draws (if it has any)
   target_ = std::dynamic_pointer_cast<QNetworkImpl>(policy_->clone());
   policy_flat_.emplace(*policy_, k_, true);

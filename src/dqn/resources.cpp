@@ -105,8 +105,8 @@ int64_t network_parameters(const RunConfig& c) {
     if (c.network.layer_norm) ln_first = 2 * hidden.front();
     hidden.erase(hidden.begin());
   }
-  return sat_add(sat_add(mlp_parameters(feature_dim(c, env_spec(c.env).obs_dim), hidden, num_actions(c),
-                                        c.network.layer_norm),
+  return sat_add(sat_add(mlp_parameters(feature_dim(c, env_spec(c.env).obs_dim), hidden,
+                                        num_actions(c), c.network.layer_norm),
                          basis.parameter_count(network_basis_args(c))),
                  ln_first);
 }

@@ -28,15 +28,15 @@ namespace chdqn {
 // What an environment is, as data. Bounds are those of Gymnasium's observation_space (float32;
 // +-inf where Gymnasium has no bound).
 struct EnvSpec {
-  std::string_view id;              // Gymnasium id, e.g. "CartPole-v1"
-  int obs_dim;                      // length of the observation vector
-  int num_actions;                  // discrete actions 0 .. num_actions-1 (Pendulum: the default
-                                    // torque levels; an env instance says num_actions())
-  int max_episode_steps;            // TimeLimit: truncated when elapsed >= this
-  std::span<const float> obs_low;   // observation_space.low
-  std::span<const float> obs_high;  // observation_space.high
-  double reward_threshold;          // Gymnasium's reward_threshold ("solved" level; Pendulum:
-                                    // Gymnasium has none, see pendulum.h)
+  std::string_view id;               // Gymnasium id, e.g. "CartPole-v1"
+  int obs_dim;                       // length of the observation vector
+  int num_actions;                   // discrete actions 0 .. num_actions-1 (Pendulum: the default
+                                     // torque levels; an env instance says num_actions())
+  int max_episode_steps;             // TimeLimit: truncated when elapsed >= this
+  std::span<const float> obs_low;    // observation_space.low
+  std::span<const float> obs_high;   // observation_space.high
+  double reward_threshold;           // Gymnasium's reward_threshold ("solved" level; Pendulum:
+                                     // Gymnasium has none, see pendulum.h)
   std::string_view short_name = "";  // run folders ({env} in run_name), sweep labels: "cartpole"
 };
 

@@ -27,8 +27,7 @@ BasisArgs make_basis_args(const BasisSpec& spec, int64_t obs_dim, int64_t degree
   }
   for (const auto& [name, v] : given) {
     if (!a.values.contains(name)) {
-      throw std::invalid_argument(
-          fmt::format("basis {} has no key '{}'", spec.name, name));
+      throw std::invalid_argument(fmt::format("basis {} has no key '{}'", spec.name, name));
     }
   }
   return a;

@@ -14,8 +14,8 @@ BasisModule make_basis_module(const BasisSpec& spec, const FeatureLayerArgs& arg
   BasisModule m{.module = spec.make_module(args)};
   m.layer = dynamic_cast<FeatureLayer*>(m.module.get());
   if (m.layer == nullptr) {
-    throw std::logic_error(
-        fmt::format("basis {}: its module is not a FeatureLayer (nets/feature_layer.h)", spec.name));
+    throw std::logic_error(fmt::format(
+        "basis {}: its module is not a FeatureLayer (nets/feature_layer.h)", spec.name));
   }
   return m;
 }

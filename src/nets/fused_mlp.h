@@ -15,10 +15,10 @@
 //                      and its gradient, backward, all in one call (see QNetworkImpl::regress).
 //
 // Every product is the BLAS call (or naive loop) that LibTorch's baddbmm / bmm make for the
-// same shapes (nets/kernels/mlp_kernels.h), ReLU and its gradient the same comparisons, the loss and its
-// gradient the same float operations as LibTorch's kernels and autograd formulas, and the bias
-// gradients LibTorch's own summation order (kernels::sum_rows, checked against at::sum once per
-// process; at::sum itself if the check fails or a reduction would run multi-threaded). So
+// same shapes (nets/kernels/mlp_kernels.h), ReLU and its gradient the same comparisons, the loss
+// and its gradient the same float operations as LibTorch's kernels and autograd formulas, and the
+// bias gradients LibTorch's own summation order (kernels::sum_rows, checked against at::sum once
+// per process; at::sum itself if the check fails or a reduction would run multi-threaded). So
 // Q-values, losses and gradients are bit-identical to the reference modules (tests/test_nets.cpp).
 //
 // Gradients: when a parameter already has a .grad() tensor (FlatParameters gives each one a

@@ -1,7 +1,8 @@
 // InputNormalizer: the affine map of each state dimension onto [-1, 1], clamped - the first
 // step of every basis but `none` (nets/basis.h), and of the `mlp_norm` control.
 //
-//   s -> z = clamp(s * scale + offset, -1, 1),   scale = 2 / (high - low), offset = -1 - low * scale
+//   s -> z = clamp(s * scale + offset, -1, 1),   scale = 2 / (high - low), offset = -1 - low *
+//   scale
 //
 // Inputs outside [-1, 1] make polynomials explode (T8(2) = 18817), hence the clamp; how often it
 // clamps is reported (`clamped`) because heavy clamping silently changes the features. The

@@ -39,9 +39,10 @@ void QNetworkImpl::reset() {
   }
   basis_dim_ = spec_->feature_count(args);
   if (basis_dim_ < 1 || basis_dim_ > spec_->max_features) {
-    throw std::invalid_argument(fmt::format("QNetwork: basis {} with these values has {} "
-                                            "features; it may have 1 to {}",
-                                            spec_->name, basis_dim_, spec_->max_features));
+    throw std::invalid_argument(
+        fmt::format("QNetwork: basis {} with these values has {} "
+                    "features; it may have 1 to {}",
+                    spec_->name, basis_dim_, spec_->max_features));
   }
   const bool normalize = spec_->normalizes || o.normalize_input();
   normalizer_ = nullptr;
@@ -72,7 +73,8 @@ void QNetworkImpl::reset() {
   basis_norm_ = nullptr;
   if (spec_->first_hidden_layer && o.layer_norm()) {  // the basis is a hidden layer: LN after it
     basis_norm_ = register_module(
-        "ln_basis", BatchedLayerNorm(BatchedLayerNormOptions(basis_dim_).population(o.population())));
+        "ln_basis",
+        BatchedLayerNorm(BatchedLayerNormOptions(basis_dim_).population(o.population())));
   }
   std::vector<int64_t> sizes = o.hidden();
   if (spec_->first_hidden_layer) sizes.erase(sizes.begin());  // the basis is that layer

@@ -1,8 +1,10 @@
 // QNetwork: the Q-function of every model in this project, as one torch module.
 //
-//     obs [K, B, D] ─► normaliser ─► basis ─► BatchedLinear ─ [LayerNorm] ─ ReLU ─ ... ─► Q [K, B, A]
+//     obs [K, B, D] ─► normaliser ─► basis ─► BatchedLinear ─ [LayerNorm] ─ ReLU ─ ... ─► Q [K, B,
+//     A]
 //                      (not for basis none,     (nets/bases/: chebyshev, fourier, legendre, rbf,
-//                       unless normalize_input)   random_fourier, learned_fourier, chebyshev_kan, ...)
+//                       unless normalize_input)   random_fourier, learned_fourier, chebyshev_kan,
+//                       ...)
 //
 // K is the population: K independent networks (one per seed) held as batched weights, so one
 // op serves K agents; K = 1 is an ordinary network and also accepts [B, D] -> [B, A].
@@ -58,7 +60,7 @@ struct QNetworkOptions {
   TORCH_ARG(std::vector<int64_t>, hidden) = std::vector<int64_t>{64, 64};  // ReLU after each
   TORCH_ARG(std::string, basis) = std::string(kNoBasis);  // a registered basis (nets/basis.h)
   TORCH_ARG(int64_t, degree) = 4;                         // N, for the bases that use it
-  TORCH_ARG(BasisValues, basis_values);  // the basis' own keys (missing ones: their defaults)
+  TORCH_ARG(BasisValues, basis_values);      // the basis' own keys (missing ones: their defaults)
   TORCH_ARG(std::vector<double>, low);       // normaliser bounds (needed unless basis none and
   TORCH_ARG(std::vector<double>, high);      //   normalize_input false)
   TORCH_ARG(bool, normalize_input) = false;  // basis none only: feed the normalised state
@@ -162,11 +164,11 @@ class QNetworkImpl : public torch::nn::Cloneable<QNetworkImpl> {
   NormalizerAffine affine_;  // the normaliser's arithmetic, for the plain loops
   BasisModule basis_;
   std::vector<BatchedLinear> layers_;
-  std::vector<BatchedLayerNorm> norms_;  // one per hidden layer with layer_norm
+  std::vector<BatchedLayerNorm> norms_;   // one per hidden layer with layer_norm
   BatchedLayerNorm basis_norm_{nullptr};  // after a first-hidden-layer basis, with layer_norm
-  std::vector<float> q_scratch_;         // greedy_actions' Q-values
-  std::vector<float> z_scratch_;         // normalised states of the plain loops
-  FusedMlpScratch mlp_scratch_;          // the fast path's activations and gradients
+  std::vector<float> q_scratch_;          // greedy_actions' Q-values
+  std::vector<float> z_scratch_;          // normalised states of the plain loops
+  FusedMlpScratch mlp_scratch_;           // the fast path's activations and gradients
   int64_t stored_dim_ = 0;
   int64_t basis_dim_ = 0;
   bool fused_head_ = false;  // head() runs the MLP as one fused node (fast, no LayerNorm)

@@ -8,9 +8,7 @@
 
 namespace chdqn {
 
-ChebyshevLayerImpl::ChebyshevLayerImpl(FeatureLayerArgs args_) : args(std::move(args_)) {
-  reset();
-}
+ChebyshevLayerImpl::ChebyshevLayerImpl(FeatureLayerArgs args_) : args(std::move(args_)) { reset(); }
 
 void ChebyshevLayerImpl::reset() {
   if (args.basis.degree < 0) {

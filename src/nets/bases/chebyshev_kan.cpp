@@ -16,9 +16,9 @@ ChebyshevKanLayerImpl::ChebyshevKanLayerImpl(FeatureLayerArgs args_) : args(std:
 void ChebyshevKanLayerImpl::reset() {
   const auto& a = args.basis;
   if (a.degree < 0 || a.first_hidden < 1) {
-    throw std::invalid_argument(fmt::format(
-        "ChebyshevKanLayer: needs degree >= 0 and an output width >= 1 (got {}, {})", a.degree,
-        a.first_hidden));
+    throw std::invalid_argument(
+        fmt::format("ChebyshevKanLayer: needs degree >= 0 and an output width >= 1 (got {}, {})",
+                    a.degree, a.first_hidden));
   }
   coefficients = register_parameter(
       "coefficients", torch::zeros({args.population, a.obs_dim * (a.degree + 1), a.first_hidden}));
@@ -49,14 +49,14 @@ const BasisSpec& chebyshev_kan_basis() {
       .name = "chebyshev_kan",
       .module_name = "chebyshev_kan",
       .label = "chebykan",
-      .doc = "control: a ChebyKAN layer (learned Chebyshev coefficients per edge on tanh(z), no "
-             "bias) in place of the first Linear",
+      .doc =
+          "control: a ChebyKAN layer (learned Chebyshev coefficients per edge on tanh(z), no "
+          "bias) in place of the first Linear",
       .learned = true,
       .first_hidden_layer = true,
       .feature_count = [](const BasisArgs& a) { return a.first_hidden; },
-      .parameter_count = [](const BasisArgs& a) {
-        return a.obs_dim * (a.degree + 1) * a.first_hidden;
-      },
+      .parameter_count =
+          [](const BasisArgs& a) { return a.obs_dim * (a.degree + 1) * a.first_hidden; },
       .make_module = make_module_of<ChebyshevKanLayerImpl>,
   };
   return kSpec;

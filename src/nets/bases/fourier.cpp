@@ -23,8 +23,8 @@ FourierLayerImpl::FourierLayerImpl(FeatureLayerArgs args_) : args(std::move(args
 void FourierLayerImpl::reset() {
   const int64_t n = args.basis.degree;
   if (n < 0) throw std::invalid_argument(fmt::format("FourierLayer: degree {} < 0", n));
-  frequencies = register_buffer(
-      "frequencies", torch::arange(n + 1, torch::kFloat32) * (std::numbers::pi / 2.0));
+  frequencies = register_buffer("frequencies",
+                                torch::arange(n + 1, torch::kFloat32) * (std::numbers::pi / 2.0));
   frequencies_ = fourier_frequencies(n);
 }
 

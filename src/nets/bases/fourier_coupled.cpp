@@ -118,11 +118,11 @@ const BasisSpec& fourier_coupled_basis() {
       .name = "fourier_coupled",
       .module_name = "coupled_fourier",
       .label = "fourier_coupled",
-      .doc = "control: Konidaris et al.'s cos(π c·u) for every c ∈ {0…N}^D ((N+1)^D features, at "
-             "most 4,096)",
-      .feature_count = [](const BasisArgs& a) {
-        return coupled_fourier_feature_count(a.obs_dim, a.degree);
-      },
+      .doc =
+          "control: Konidaris et al.'s cos(π c·u) for every c ∈ {0…N}^D ((N+1)^D features, at "
+          "most 4,096)",
+      .feature_count =
+          [](const BasisArgs& a) { return coupled_fourier_feature_count(a.obs_dim, a.degree); },
       .max_features = kMaxCoupledFourierFeatures,
       .make_module = make_module_of<CoupledFourierLayerImpl>,
   };

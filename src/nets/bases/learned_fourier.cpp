@@ -17,12 +17,11 @@ const BasisSpec& learned_fourier_basis() {
       .uses_degree = false,
       .learned = true,
       .keys = fourier_features_keys(),
-      .feature_count = [](const BasisArgs& a) {
-        return static_cast<int64_t>(a.value("features"));
-      },
-      .parameter_count = [](const BasisArgs& a) {
-        return (a.obs_dim + 1) * static_cast<int64_t>(a.value("features"));
-      },
+      .feature_count = [](const BasisArgs& a) { return static_cast<int64_t>(a.value("features")); },
+      .parameter_count =
+          [](const BasisArgs& a) {
+            return (a.obs_dim + 1) * static_cast<int64_t>(a.value("features"));
+          },
       .make_module = [](const FeatureLayerArgs& a) -> std::shared_ptr<torch::nn::Module> {
         return std::make_shared<FourierFeaturesLayerImpl>(a, true);
       },

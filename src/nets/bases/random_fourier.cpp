@@ -41,7 +41,8 @@ void FourierFeaturesLayerImpl::initialize(std::span<Rng> rngs) {
     torch::Tensor bk = phases[k];
     auto f = fk.accessor<float, 2>();
     for (int64_t i = 0; i < d; ++i) {
-      for (int64_t j = 0; j < m; ++j) f[i][j] = static_cast<float>(sigma * standard_normal(rngs[k]));
+      for (int64_t j = 0; j < m; ++j)
+        f[i][j] = static_cast<float>(sigma * standard_normal(rngs[k]));
     }
     auto b = bk.accessor<float, 2>();
     for (int64_t j = 0; j < m; ++j) {
@@ -72,13 +73,12 @@ const BasisSpec& random_fourier_basis() {
       .name = "random_fourier",
       .module_name = "random_fourier",
       .label = "rff",
-      .doc = "control: cos(Bz + b), B ~ N(0, σ²) and b ~ U[0, 2π) drawn once per member from its "
-             "seed (Yang et al.'s FFN)",
+      .doc =
+          "control: cos(Bz + b), B ~ N(0, σ²) and b ~ U[0, 2π) drawn once per member from its "
+          "seed (Yang et al.'s FFN)",
       .uses_degree = false,
       .keys = fourier_features_keys(),
-      .feature_count = [](const BasisArgs& a) {
-        return static_cast<int64_t>(a.value("features"));
-      },
+      .feature_count = [](const BasisArgs& a) { return static_cast<int64_t>(a.value("features")); },
       .make_module = [](const FeatureLayerArgs& a) -> std::shared_ptr<torch::nn::Module> {
         return std::make_shared<FourierFeaturesLayerImpl>(a, false);
       },

@@ -26,8 +26,9 @@ const BasisSpec& rbf_basis() {
       .name = "rbf",
       .module_name = "rbf",
       .label = "rbf",
-      .doc = "control: Gaussian bumps on N+1 evenly spaced centres per dimension (D·(N+1) "
-             "features; N ≥ 1)",
+      .doc =
+          "control: Gaussian bumps on N+1 evenly spaced centres per dimension (D·(N+1) "
+          "features; N ≥ 1)",
       .keys = {{.name = "width",
                 .lo = 0,
                 .hi = 1e3,

@@ -1,6 +1,6 @@
 // The tail rule shared by the project's AVX-512 loops over floats (nets/bases/fourier_coupled.cpp,
-// nets/kernels/mlp_kernels.cpp, nets/kernels/sgemm_haswell.cpp): 16 lanes a vector, and a masked last vector
-// for the elements left over.
+// nets/kernels/mlp_kernels.cpp, nets/kernels/sgemm_haswell.cpp): 16 lanes a vector, and a masked
+// last vector for the elements left over.
 #pragma once
 
 #include <immintrin.h>

@@ -224,7 +224,6 @@ void matmul_a_bt(int64_t m, int64_t n, int64_t k, const float* g, const float* w
   if (relu_output != nullptr) relu_backward_inplace(c, relu_output, m * k);
 }
 
-
 namespace {
 
 // utils::CeilLog2 of ATen/native/cpu/utils.h.

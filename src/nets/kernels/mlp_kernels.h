@@ -24,8 +24,8 @@ namespace chdqn::kernels {
 bool blas_available();
 
 // How a product of a given shape is computed here. Above the naive loop's threshold, on a CPU
-// with AVX-512 and a one-thread OpenBLAS, by nets/kernels/sgemm_haswell.h's loops - the arithmetic of
-// OpenBLAS 0.3.21's Haswell sgemm - once they have given sgemm_'s very bits for that shape and
+// with AVX-512 and a one-thread OpenBLAS, by nets/kernels/sgemm_haswell.h's loops - the arithmetic
+// of OpenBLAS 0.3.21's Haswell sgemm - once they have given sgemm_'s very bits for that shape and
 // product on random inputs (checked once per shape and thread); otherwise by calling sgemm_.
 enum class ProductPath { kNaive, kEmulated, kBlas };
 ProductPath forward_path(int64_t m, int64_t k, int64_t n);  // linear_forward's, for reports
