@@ -496,12 +496,10 @@ void blas_sgemm(char ta, char tb, int64_t m, int64_t n, int64_t k, const float* 
 
 // Whether the loaded BLAS is the one sgemm_haswell reproduces (OpenBLAS 0.3.21, Haswell kernels).
 bool openblas_haswell() {
+  if (!reference_blas_kernels(runtime_info())) return false;  // the kernels: core/runtime.h
   using Str = char* (*)();
-  const auto core = reinterpret_cast<Str>(dlsym(RTLD_DEFAULT, "openblas_get_corename"));
   const auto config = reinterpret_cast<Str>(dlsym(RTLD_DEFAULT, "openblas_get_config"));
-  if (core == nullptr || config == nullptr) return false;
-  return std::string(core()) == "Haswell" &&
-         std::string(config()).find("0.3.21") != std::string::npos;
+  return config != nullptr && std::string(config()).find("0.3.21") != std::string::npos;
 }
 
 bool same_bits(const std::vector<float>& a, const std::vector<float>& b) {
